@@ -73,7 +73,7 @@ from ..symbolic.attitude import skew, small_angle_error
 from ..symbolic.controller import Controller
 from ..symbolic.errors import DesignError, InputError
 from ..symbolic.model import symbols
-from ..symbolic.wheels import magnetorquer_command
+from ..symbolic.wheels import magnetic_allocation, magnetorquer_command
 from . import goce
 from .framework import StudyResult, claim, holds
 from .goce_data import goce as goce_value
@@ -162,68 +162,6 @@ def _goce_config(cfg: Config) -> goce.Config:
         T=cfg.T, m_max=cfg.m_max, tau_env=cfg.tau_env, tau_env_orb=cfg.tau_env_orb, sigma_mag=cfg.sigma_mag,
         t_request_normal=0.0, dropout=(1e9, 1e9 + 1.0),
     )  # fmt: skip
-
-
-# ---------------------------------------------------------------------- allocation
-def magnetic_allocation(tau_des_B, b_B, J_diag, m_max: float, weights=(1.0, 1.0, 1.0)):
-    """Inertia-weighted magnetic torquer allocation: the dipole whose torque best gives the *acceleration*.
-
-    Solves ``min_m |W J^-1 (m x b - tau_des)|^2`` subject to ``m . b = 0`` (the dipole component along the
-    field makes no torque), i.e. ``(S^T D S + c b b^T) m = S^T D tau_des`` with ``S = -skew(b)``
-    (``m x b = S m``), ``D = (W J^-1)^2`` and ``c = |b|^-2 trace(S^T D S)/2`` (fixes the null direction
-    to zero), then scales ``m`` by ``s = min(1, m_max / max|m_i|)`` (direction kept). The acceleration
-    that cannot be delivered is the component along ``J b``.
-
-    Parameters
-    ----------
-    tau_des_B : casadi.SX, (3,)
-        Desired torque [N m], body axes.
-    b_B : casadi.SX, (3,)
-        Measured magnetic field [T], body axes (non-zero).
-    J_diag : array_like, (3,)
-        Principal inertia moments used as weights [kg m^2].
-    m_max : float
-        Dipole limit per torquer axis [A m^2].
-    weights : array_like, (3,)
-        Extra per-axis weights ``W`` [-] (1: plain acceleration error).
-
-    Returns
-    -------
-    m_B : casadi.SX, (3,)
-        Dipole [A m^2].
-    tau_B : casadi.SX, (3,)
-        Torque ``m x b`` [N m].
-    s : casadi.SX
-        Dipole scale in ``(0, 1]``.
-
-    Raises
-    ------
-    InputError
-        Non-positive inertia, weights or dipole limit.
-
-    Notes
-    -----
-    Canuto et al. (2018), Ch 9.7 (magnetic torquers) and Ch 12 (GOCE attitude control with torquers);
-    the weighted least-squares allocation is the distribution law of Ch 9 with an acceleration metric.
-    """
-    J = np.asarray(J_diag, dtype=float).reshape(-1)
-    w = np.asarray(weights, dtype=float).reshape(-1)
-    if J.size != 3 or not np.all(np.isfinite(J)) or np.any(J <= 0):
-        raise InputError(f"J_diag: expected 3 positive inertia moments [kg m^2], got {J_diag}")
-    if w.size != 3 or not np.all(np.isfinite(w)) or np.any(w <= 0):
-        raise InputError(f"weights: expected 3 positive weights, got {weights}")
-    if not np.isfinite(m_max) or m_max <= 0:
-        raise InputError(f"m_max: expected a positive dipole limit [A m^2], got {m_max}")
-    D = ca.DM(np.diag((w / J) ** 2))
-    S = -skew(b_B)
-    b2 = ca.dot(b_B, b_B)
-    M0 = ca.mtimes([S.T, D, S])
-    c = ca.trace(M0) / (2 * b2)
-    M = M0 + c * ca.mtimes(b_B, b_B.T)
-    m = ca.solve(M, ca.mtimes([S.T, D, tau_des_B]))
-    s = ca.fmin(1, m_max / ca.fmax(ca.mmax(ca.fabs(m)), 1e-300))
-    m = s * m
-    return m, ca.cross(m, b_B), s
 
 
 # ---------------------------------------------------------------------- time-varying LQR on the predicted field

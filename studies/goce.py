@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from dataclasses import replace as dataclasses_replace
 from pathlib import Path
 
 import casadi as ca
@@ -84,7 +85,7 @@ from ..symbolic.rigid_body import orbital_attitude_model
 from ..symbolic.sensor_errors import ErrorModel
 from ..symbolic.sensors import ARCSEC, StarTracker
 from ..symbolic.spectral import welch_psd, white_noise_sigma
-from ..symbolic.wheels import magnetic_torque, magnetorquer_command
+from ..symbolic.wheels import magnetic_allocation, magnetic_torque, magnetorquer_command
 from . import ch11_drag_free as df
 from .framework import StudyResult, claim, holds
 from .goce_data import goce, goce_inertia
@@ -94,7 +95,7 @@ CHAPTER = 12
 CLAIM = "GOCE-like mission: 5 modes around one predictor; ECSS pointing and drag-free requirements met; C == CasADi"
 
 MODES = ("coarse", "fine1", "fine2", "df_prep", "df_normal")
-TELEMETRY = ("rate_norm", "att_err", "st_valid", "df_em", "t_in_mode")
+TELEMETRY = ("rate_norm", "att_err", "st_valid", "df_em", "t_in_mode", "despun", "ref_offset")
 
 
 @dataclass(frozen=True)
@@ -106,7 +107,12 @@ class Config:
     T : float
         Control period [s].
     initial_error_deg : float
-        Initial attitude error about (1, 1, 1)/sqrt 3 [deg].
+        Initial attitude of B relative to the orbital frame O: a rotation about (1, 1, 1)/sqrt 3 [deg].
+    initial_rate_deg_s : tuple of float
+        Initial rate ``omega_BO_B`` after separation [deg/s] (despun in coarse pointing).
+    epoch_jd : float
+        Julian date of the run: the Sun declination (:func:`emcraft.symbolic.sun.sun_position`); the orbit
+        is dawn-dusk (ascending node at 18 h local time).
     t_request_fine2, t_request_prep, t_request_normal : float
         Times of the mode requests [s] (fine 1 is entered automatically).
     t_early_request : float
@@ -127,16 +133,36 @@ class Config:
         Residual actuation latency [s] and relative inertia error of the attitude stability inequality
         (proposals).
     sigma_coarse_deg, sigma_mag : float
-        Coarse sensor [deg] and magnetometer [T] noise, 1 sigma.
+        Coarse Earth/Sun sensor (per direction and transverse axis) [deg] and magnetometer [T] noise, 1 sigma.
+    tau_bdot : float
+        Time constant of each of the two first-order filters on the measured field direction before the
+        B-dot difference [s].
+    bdot_gain_factor : float
+        B-dot gain relative to ``k = 2 n (1 + sin xi_m) J_min`` (Avanzini & Giulietti 2012; ``ch07``).
+    despin_exit_rate, despin_calm_time : float
+        Despin ends when the filtered field-direction rate stays below ``despin_exit_rate`` [rad/s] for
+        ``despin_calm_time`` [s].
+    ref_slew_rate : float
+        Rate limit per axis of the reference transfer from the Sun-nadir frame to the orbital frame in
+        fine pointing 1 [rad/s].
+    f_coarse_pred : float
+        Centre frequency of the gyroless quaternion predictor of coarse pointing [Hz] (asymptotic pole
+        placement of the per-axis model, poles spread 1.5x).
+    f_coarse_law : float
+        Natural frequency of the coarse-pointing PD law [Hz] (critically damped, inertia weighted: the
+        same angular acceleration per axis), low against the field's rotation in body axes (~2 n) as the
+        averaged magnetic control requires.
     seed : int
     """
 
     T: float = goce("control_period")
-    initial_error_deg: float = 2.0
+    initial_error_deg: float = 120.0
+    initial_rate_deg_s: tuple[float, float, float] = (2.0, -1.5, 1.0)
+    epoch_jd: float = 2455136.5
     t_early_request: float = 60.0
-    t_request_fine2: float = 1800.0
-    t_request_prep: float = 2400.0
-    t_request_normal: float = 2700.0
+    t_request_fine2: float = 16000.0
+    t_request_prep: float = 16600.0
+    t_request_normal: float = 17000.0
     normal_duration: float = 5400.0
     dropout: tuple[float, float] = (600.0, 630.0)
     m_max: float = goce("torquer_dipole_max")
@@ -150,12 +176,20 @@ class Config:
     inertia_error: float = 0.1
     sigma_coarse_deg: float = 0.5
     sigma_mag: float = 1e-7
+    tau_bdot: float = 2.0
+    bdot_gain_factor: float = 4.0
+    despin_exit_rate: float = 3e-3
+    despin_calm_time: float = 300.0
+    ref_slew_rate: float = 2e-4
+    f_coarse_pred: float = 0.01
+    f_coarse_law: float = 5e-4
     seed: int = 12
 
     @classmethod
     def quick(cls) -> Config:
-        """Shortened phases and a 20 min normal phase (CI)."""
-        return cls(t_request_fine2=1500.0, t_request_prep=1800.0, t_request_normal=2000.0, normal_duration=1200.0)
+        """Separation rates 4x lower (despin in ~30 min), shortened phases and a 20 min normal phase (CI)."""
+        return cls(initial_rate_deg_s=(0.5, -0.4, 0.3), t_request_fine2=6000.0, t_request_prep=6300.0,
+                   t_request_normal=6500.0, normal_duration=1200.0)  # fmt: skip
 
     @property
     def duration(self) -> float:
@@ -187,8 +221,22 @@ def orbit(cfg: Config) -> dict:
     return df.orbit(df.Config(T=cfg.T))
 
 
+def sun_direction(epoch_jd: float) -> np.ndarray:
+    """Unit Sun direction in N for the dawn-dusk orbit of this study (ascending node at 18 h local time).
+
+    The truth orbit has its node at right ascension 0, so the Sun is placed at right ascension -90 deg
+    with the declination of :func:`emcraft.symbolic.sun.sun_position` at ``epoch_jd`` (constant over the
+    run: the Sun moves ~1 deg/day). Returns shape ``(3,)``. Canuto et al. (2018), Ch 3.6 and 12.
+    """
+    from ..symbolic.sun import sun_position
+
+    r = np.asarray(sun_position(float(epoch_jd)), dtype=float).reshape(3)
+    dec = np.arcsin(r[2] / np.linalg.norm(r))
+    return np.array([0.0, -np.cos(dec), np.sin(dec)])
+
+
 def magnetic_environment(
-    n: float, a: float, inc: float, tau_env, tau_env_orb, k_aero: float = 0.0, name: str = "mag_env"
+    n: float, a: float, inc: float, tau_env, tau_env_orb, k_aero: float = 0.0, name: str = "mag_env", sun_N=None
 ) -> Model:
     """Magnetic torquer torque ``m x b_B`` in the rotating tilted dipole, plus the environment torque.
 
@@ -198,7 +246,9 @@ def magnetic_environment(
 
     Inputs ``m_B_x..z`` [A m^2], the cold-gas thruster torque ``tau_thr_B_x..z`` [N m] and the attitude
     ``q_in_0..3`` (of B relative to O); outputs ``tau_mag_B_x..z`` (actuator torque ``m x b + tau_thr``)
-    [N m], ``tau_env_B_x..z`` [N m] and the field ``B_B_x..z`` [T]. The orbit is
+    [N m], ``tau_env_B_x..z`` [N m], the field ``B_B_x..z`` [T], and the unit directions of the Sun
+    ``s_B_x..z`` (``sun_N``, shape ``(3,)``, default that of :func:`sun_direction` at the default epoch)
+    and of the nadir ``nadir_B_x..z`` (seen by the coarse Earth/Sun sensor) [-]. The orbit is
     circular (radius ``a``, inclination ``inc``, node at 0, argument of latitude ``n t``); the Earth
     turns at ``OMEGA_EARTH`` from ``theta = 0`` at ``t = 0``. Canuto et al. (2018), Ch 4.6 and 9.7.
     """
@@ -213,12 +263,17 @@ def magnetic_environment(
     B_N = ca.mtimes(D_EN.T, dipole_field(ca.mtimes(D_EN, r_N), ca.DM(igrf_dipole(2020.0))))
     from ..symbolic.attitude import dcm_from_quat
 
-    B_B = ca.mtimes(dcm_from_quat(q), ca.mtimes(dcm_ON_from_rv(r_N, v_N), B_N))
+    D_BN = ca.mtimes(dcm_from_quat(q), dcm_ON_from_rv(r_N, v_N))
+    B_B = ca.mtimes(D_BN, B_N)
+    s_N = sun_direction(Config.epoch_jd) if sun_N is None else np.asarray(sun_N, dtype=float).reshape(3)
+    s_B = ca.mtimes(D_BN, ca.DM(s_N / np.linalg.norm(s_N)))
+    nadir_B = ca.mtimes(D_BN, -r_N / a)
     tau_mag = magnetic_torque(m, B_B) + tau_thr
     theta = 2 * ca.sign(q[0]) * q[1:4]
     tau_env = ca.DM(tau_env) + ca.DM(tau_env_orb) * ca.sin(n * t + 0.4) - k_aero * ca.vertcat(0, theta[1], theta[2])
-    y = ca.vertcat(tau_mag, tau_env, B_B)
+    y = ca.vertcat(tau_mag, tau_env, B_B, s_B, nadir_B)
     outs = [f"tau_mag_B_{c}" for c in "xyz"] + [f"tau_env_B_{c}" for c in "xyz"] + [f"B_B_{c}" for c in "xyz"]
+    outs += [f"s_B_{c}" for c in "xyz"] + [f"nadir_B_{c}" for c in "xyz"]
     return Model.build(name, t=t, x=ca.SX(0, 1), u=ca.vertcat(m, tau_thr, q), rhs=ca.SX(0, 1), y=y, outputs=outs)
 
 
@@ -232,8 +287,9 @@ def truth(cfg: Config, orb: dict) -> Model:
     a = R_EARTH + goce("mean_altitude_km") * 1e3
     body = orbital_attitude_model(goce_inertia("launch"), orbit_rate=orb["n"], name="goce_attitude")
     env = magnetic_environment(
-        orb["n"], a, goce("inclination_deg") * DEG, cfg.tau_env, cfg.tau_env_orb, goce("aero_stiffness_pitch_yaw")
-    )
+        orb["n"], a, goce("inclination_deg") * DEG, cfg.tau_env, cfg.tau_env_orb, goce("aero_stiffness_pitch_yaw"),
+        sun_N=sun_direction(cfg.epoch_jd),
+    )  # fmt: skip
     dft = drag_free_truth(mass=goce("mass_launch"), drag_mean=orb["drag_mean"], n_orb=orb["n"])
     wiring = {f"tau_B_{c}": f"tau_mag_B_{c}" for c in "xyz"}
     wiring.update({f"tau_d_B_{c}": f"tau_env_B_{c}" for c in "xyz"})
@@ -244,13 +300,16 @@ def truth(cfg: Config, orb: dict) -> Model:
 def sensors(cfg: Config) -> list[Sensor]:
     """Star tracker, coarse Earth/Sun sensor, magnetometer, accelerometer, star-tracker validity.
 
+    The coarse Earth/Sun sensor (GOCE's CESS) measures the unit Sun and nadir directions in B with white
+    noise of ``sigma_coarse_deg`` on each component (``s_B_x..z_meas``, ``nadir_B_x..z_meas``); the
+    onboard step normalises them and builds the attitude by TRIAD.
+
     Canuto et al. (2018), Ch 12.
     """
     st = StarTracker(sigma_cross=goce("star_tracker_noise_cross_arcsec") * ARCSEC,
                      sigma_boresight=goce("star_tracker_noise_boresight_arcsec") * ARCSEC, T=cfg.T)  # fmt: skip
     st_m = rename(st.model("B"), {f"q_BN_meas_{k}": f"q_st_{k}" for k in range(4)}, prefix="st_", name="star_tracker")
-    cs = StarTracker(sigma_cross=cfg.sigma_coarse_deg * DEG, sigma_boresight=cfg.sigma_coarse_deg * DEG, T=cfg.T)
-    cs_m = rename(cs.model("B"), {f"q_BN_meas_{k}": f"q_cs_{k}" for k in range(4)}, prefix="cs_", name="coarse_sensor")
+    cess_in = [f"s_B_{c}" for c in "xyz"] + [f"nadir_B_{c}" for c in "xyz"]
     acc = ErrorModel.from_accelerometer(asd_m_s2_rhz=df.Config().asd_accel).model(cfg.T, name="accelerometer")
     acc_m = connect([acc, velocity_accumulator(cfg.T)], {"dv_in": "dy_meas_x"}, name="accel_dv", outputs=["v_meas"])
     t = ca.SX.sym("t")
@@ -259,7 +318,7 @@ def sensors(cfg: Config) -> list[Sensor]:
     val_m = Model.build("st_health", t=t, x=ca.SX(0, 1), rhs=ca.SX(0, 1), y=valid, outputs=["st_valid"])
     return [
         Sensor(st_m, cfg.T, wiring={f"st_q_BN_{k}": f"q_BO_{k}" for k in range(4)}),
-        Sensor(cs_m, cfg.T, wiring={f"cs_q_BN_{k}": f"q_BO_{k}" for k in range(4)}),
+        white_noise_sensor("cess", cess_in, cfg.sigma_coarse_deg * DEG, cfg.T),
         white_noise_sensor("magnetometer", [f"B_B_{c}" for c in "xyz"], cfg.sigma_mag, cfg.T),
         Sensor(acc_m, cfg.T, wiring={"y_true_x": "a_ng", "y_true_y": "zero_y", "y_true_z": "zero_z"}),
         Sensor(val_m, cfg.T),
@@ -320,7 +379,10 @@ def attitude_inequalities(cfg: Config, designs) -> list[dict]:
 def mode_manager() -> ModeManager:
     """The five modes and their entry conditions (telemetry from the mission state predictor).
 
-    Canuto et al. (2018), Ch 12.
+    Coarse pointing has two phases inside the mode, switched by the logic variable ``despun``: B-dot
+    despin, then Sun-nadir pointing. Fine pointing 1 is entered automatically when the despin is over and
+    the Sun-nadir pointing has settled; fine pointing 2 only when the reference transfer to the orbital
+    frame is complete (``ref_offset = 0``). Canuto et al. (2018), Ch 12.
     """
     return ModeManager(
         [
@@ -328,15 +390,24 @@ def mode_manager() -> ModeManager:
             Mode(
                 "fine1",
                 (
+                    Condition("despun", ">=", 1.0),
                     Condition("t_in_mode", ">=", 600.0, "s"),
-                    Condition("rate_norm", "<", 2e-4, "rad/s"),
-                    Condition("att_err", "<", 0.02, "rad"),
+                    Condition("rate_norm", "<", 3e-4, "rad/s"),
+                    Condition("att_err", "<", 0.05, "rad"),
                     Condition("st_valid", ">=", 1.0),
                 ),
                 ("coarse",),
                 auto=True,
             ),
-            Mode("fine2", (Condition("att_err", "<", 3e-3, "rad"), Condition("st_valid", ">=", 1.0)), ("fine1",)),
+            Mode(
+                "fine2",
+                (
+                    Condition("ref_offset", "<", 1e-9, "rad"),
+                    Condition("att_err", "<", 3e-3, "rad"),
+                    Condition("st_valid", ">=", 1.0),
+                ),
+                ("fine1",),
+            ),
             Mode("df_prep", (Condition("att_err", "<", 1e-3, "rad"), Condition("st_valid", ">=", 1.0)), ("fine2",)),
             Mode(
                 "df_normal",
@@ -352,11 +423,76 @@ def mode_manager() -> ModeManager:
     )
 
 
+def bdot_gain(cfg: Config, orb: dict) -> float:
+    """B-dot gain ``bdot_gain_factor * 2 n (1 + sin xi_m) J_min`` [N m s] (``ch07-bdot-detumbling``).
+
+    Canuto et al. (2018), Ch 7.7; Avanzini & Giulietti, JGCD 35(4) 2012.
+    """
+    from . import ch07_bdot_detumbling as bd
+
+    xi = bd.xi_m(goce("inclination_deg") * DEG)
+    return cfg.bdot_gain_factor * bd.bdot_gain(orb["n"], xi, float(np.min(np.diag(goce_inertia("launch")))))
+
+
+def coarse_predictor(cfg: Config):
+    """Gyroless quaternion predictor of coarse pointing, gains by per-axis asymptotic pole placement.
+
+    The per-axis embedded model of :func:`axis_designs` (double integrator + torque disturbance) placed
+    at ``f_coarse_pred`` (poles spread 1.5x); its static gains ``G L`` per axis become the gains of
+    :class:`emcraft.symbolic.quaternion_predictor.TorqueQuaternionPredictor`. Canuto et al. (2018),
+    Ch 6.5, 12 and 14.3.
+    """
+    from ..symbolic.quaternion_predictor import TorqueQuaternionPredictor
+
+    d = axis_designs(dataclasses_replace(cfg, f_pred=(cfg.f_coarse_pred,) * 3, f_ctrl=cfg.f_ctrl))
+    K = np.array([(d[a][0]["predictor"].em.G @ d[a][0]["predictor"].L).ravel() for a in range(3)])
+    return TorqueQuaternionPredictor(K[:, 0], K[:, 1], K[:, 2], goce_inertia("launch"), cfg.T)
+
+
+#: Reference directions of the Sun-nadir frame S of coarse pointing: the solar wings' normal (-y_B) on the
+#: Sun, +z_B on the nadir projected orthogonal to the Sun line (for a dawn-dusk orbit S is the orbital frame
+#: rotated by the Sun's offset from the orbit normal, 90 deg - beta).
+SUN_NADIR_FRAME = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+
+
 def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm: ModeManager) -> Controller:
     """The whole onboard step: mode logic, switched attitude predictors and laws, torquers, drag-free.
 
-    Canuto et al. (2018), Ch 12.
+    - Coarse pointing (mode 1), magnetic torquers only: while ``despun = 0`` the B-dot law on the field
+      direction (two first-order filters of time constant ``tau_bdot``, then a one-step difference)
+      despins the spacecraft and the attitude predictors are held at the coarse measurement; ``despun``
+      latches to 1 when the filtered field-direction rate has stayed below ``despin_exit_rate`` for
+      ``despin_calm_time``. Then Sun-nadir pointing: the coarse Earth/Sun sensor's Sun and nadir
+      directions give ``q_BS`` by TRIAD (:func:`emcraft.symbolic.determination.triad`, frame
+      :data:`SUN_NADIR_FRAME`), the per-axis predictors run on ``theta_BS`` with the coarse gains and the
+      torque demand is projected orthogonal to the measured field (no cold gas).
+    - Fine pointing 1 (mode 2): the star tracker's ``theta_BO`` minus a reference offset ``r`` set at the
+      switch to ``theta_BO - theta_hat`` (bumpless: the predictor sees no step) and brought to zero at
+      ``ref_slew_rate`` per axis: the reference moves from the Sun-nadir frame to the orbital frame.
+    - Modes 2-5: torquers + cold-gas thrusters (part of the demand along the field), drag-free as before.
+
+    Parameters
+    ----------
+    cfg : Config
+    orb : dict
+        From :func:`orbit`.
+    designs : list
+        From :func:`axis_designs`.
+    df_ctrl : Controller
+        The ``ch11-drag-free`` controller.
+    mm : ModeManager
+        From :func:`mode_manager`.
+
+    Returns
+    -------
+    Controller
+        ``goce_obc``: measurements ``q_st_0..3`` (star tracker ``q_BO``), ``s_B_x..z_meas``,
+        ``nadir_B_x..z_meas`` (coarse Earth/Sun sensor, B axes), ``B_B_x..z_meas`` [T], ``v_meas`` [m/s],
+        ``st_valid``; reference ``mode_request``; commands ``m_cmd_x..z`` [A m^2], ``tau_cmd_x..z``
+        [N m], ``F_cmd`` [N]. Canuto et al. (2018), Ch 12.
     """
+    from ..symbolic.determination import triad
+
     T = cfg.T
     t = ca.SX.sym("t")
     mode = symbols("mode")
@@ -364,23 +500,58 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     v_off = symbols("v_offset")
     xh = symbols([f"{v}_hat_{c}" for c in "xyz" for v in ("theta", "omega", "dtau")])
     tau_prev = symbols("tau_prev_x tau_prev_y tau_prev_z")
+    bf1 = symbols("bf1_x bf1_y bf1_z")
+    bf2 = symbols("bf2_x bf2_y bf2_z")
+    despun = symbols("despun")
+    t_calm = symbols("t_calm")
+    r_off = symbols("r_off_x r_off_y r_off_z")
+    q_hat = symbols("q_BS_hat_0 q_BS_hat_1 q_BS_hat_2 q_BS_hat_3")
+    w_hat = symbols("omega_BS_hat_x omega_BS_hat_y omega_BS_hat_z")
+    d_hat = symbols("d_BS_hat_x d_BS_hat_y d_BS_hat_z")
     zdf = symbols([f"df_{s}" for s in df_ctrl.states])
     q_st = symbols([f"q_st_{k}" for k in range(4)])
-    q_cs = symbols([f"q_cs_{k}" for k in range(4)])
+    s_m = symbols("s_B_x_meas s_B_y_meas s_B_z_meas")
+    n_m = symbols("nadir_B_x_meas nadir_B_y_meas nadir_B_z_meas")
     b = symbols("B_B_x_meas B_B_y_meas B_B_z_meas")
     v_meas = symbols("v_meas")
     st_valid = symbols("st_valid")
     req = symbols("mode_request")
     flags = mode_flags(mode[0], len(MODES))
     q_ref = ca.DM([1.0, 0.0, 0.0, 0.0])
-    th_st, th_cs = small_angle_error(q_st, q_ref), small_angle_error(q_cs, q_ref)
+    # coarse Earth/Sun sensor: attitude relative to the Sun-nadir frame by TRIAD (Sun first: the anchor)
+    q_BS = triad(ca.horzcat(s_m, n_m).T, ca.DM(SUN_NADIR_FRAME))
+    th_st = small_angle_error(q_st, q_ref) - r_off
     valid = st_valid[0]
+    # B-dot despin: filtered field direction, one-step difference
+    b_norm = ca.norm_2(b)
+    a_f = T / cfg.tau_bdot
+    bf1_next = bf1 + a_f * (b / b_norm - bf1)
+    bf2_next = bf2 + a_f * (bf1_next - bf2)
+    bdot = (bf2_next - bf2) / T
+    m_bdot = -bdot_gain(cfg, orb) / b_norm * bdot
+    m_bdot = m_bdot * ca.fmin(1, cfg.m_max / ca.fmax(ca.mmax(ca.fabs(m_bdot)), 1e-300))
+    w_field = ca.norm_2(bdot)
+    t_calm_next = ca.if_else(w_field < cfg.despin_exit_rate, t_calm[0] + T, 0.0)
+    despun_next = ca.fmax(despun[0], flags[0] * (t_calm_next >= cfg.despin_calm_time))
+    in_despin = flags[0] * (1 - despun[0])
+    # Sun-nadir pointing: gyroless quaternion predictor (held at the measurement while despinning) and
+    # an inertia-weighted PD on its prediction, no disturbance rejection (passive at any attitude)
+    qp = coarse_predictor(cfg)
+    tau_prev_v = ca.vertcat(*[tau_prev[k] for k in range(3)])
+    qh_n, wh_n, dh_n, e_q = qp.step(q_hat, w_hat, d_hat, tau_prev_v, q_BS)
+    q_BS_c = ca.if_else(ca.dot(q_BS, q_hat) < 0, -q_BS, q_BS)
+    qh_n = in_despin * q_BS_c + (1 - in_despin) * qh_n
+    wh_n, dh_n = (1 - in_despin) * wh_n, (1 - in_despin) * dh_n
+    th_cs = small_angle_error(qh_n, q_ref)
+    wc = 2 * np.pi * cfg.f_coarse_law
+    J_B = np.diag(goce_inertia("launch"))
+    tau_coarse = -ca.DM(J_B) * (wc**2 * th_cs + 2 * wc * wh_n)
     # in coarse pointing the coarse sensor is read; afterwards the star tracker (coasting when invalid)
     use_st = 1 - flags[0]
-    th_meas = use_st * th_st + flags[0] * th_cs
-    gate = flags[0] + use_st * valid  # 0 when the star tracker is the source and it is invalid
+    th_meas = use_st * th_st
+    gate = use_st * valid  # 0 when the star tracker is the source and it is invalid (or in coarse pointing)
     gain_set = [0, 1, 2, 2, 2]  # coarse, fine 1, fine 2 (also in the drag-free modes)
-    x_next, tau_des, e_m_all, d_hat = [], [], [], []
+    x_next, tau_des, e_m_all = [], [], []
     for axis in range(3):
         xa = xh[3 * axis : 3 * axis + 3]
         cands, laws = [], []
@@ -391,18 +562,25 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
             xn_, _, _, _, _ = pr.step(t, xa, ca.SX(0, 1), tau_prev[axis], y_hat + e_m)
             cands.append(xn_)
         xnext_a = select(flags, [cands[gain_set[k]] for k in range(len(MODES))])
+        # in coarse pointing the axis predictor follows the quaternion predictor (warm start of fine 1)
+        xnext_a = flags[0] * ca.vertcat(th_cs[axis], wh_n[axis], dh_n[axis]) + (1 - flags[0]) * xnext_a
         for sset in range(3):
             laws.append(designs[axis][sset]["law"].step(xnext_a, ca.DM.zeros(2, 1), ca.DM.zeros(1, 1)))
         tau_a = select(flags, [laws[gain_set[k]] for k in range(len(MODES))])
         x_next.append(xnext_a)
         tau_des.append(tau_a)
         e_m_all.append(gate * (th_meas[axis] - xa[0]))
-        d_hat.append(xnext_a[2])
-    tau_des = ca.vertcat(*tau_des)
+    tau_des = flags[0] * tau_coarse + (1 - flags[0]) * ca.vertcat(*tau_des)
     # torque distribution: the magnetic torquers give the part of the demand orthogonal to the field,
-    # the cold-gas thrusters the rest (the component along b, and what the dipole limit cuts)
-    m_cmd, tau_mag, _ = magnetorquer_command(tau_des, b, cfg.m_max)
-    tau_cmd = ca.fmin(ca.fmax(tau_des - tau_mag, -cfg.tau_thr_max), cfg.tau_thr_max)
+    # the cold-gas thrusters the rest (the component along b, and what the dipole limit cuts) - not in
+    # coarse pointing, which is magnetic only; during the despin the dipole is the B-dot law's
+    m_proj, tau_mag, _ = magnetorquer_command(tau_des, b, cfg.m_max)
+    # coarse: the dipole that best gives the demanded angular acceleration (inertia weighted), so that a
+    # yaw demand does not spin the 16x lighter roll axis
+    m_wls, _, _ = magnetic_allocation(tau_coarse, b, J_B, cfg.m_max)
+    m_cmd = in_despin * m_bdot + (1 - in_despin) * (flags[0] * m_wls + (1 - flags[0]) * m_proj)
+    tau_mag = ca.cross(m_cmd, b)
+    tau_cmd = (1 - flags[0]) * ca.fmin(ca.fmax(tau_des - tau_mag, -cfg.tau_thr_max), cfg.tau_thr_max)
     tau_ach = tau_mag + tau_cmd
     # drag-free: the predictor runs from the start with the applied thrust; the law acts in df_normal
     # bumpless transfer: the velocity accumulated before drag-free normal is moved into an offset at the
@@ -423,25 +601,37 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     xall = ca.vertcat(*x_next)
     rate_norm = ca.norm_2(ca.vertcat(xall[1], xall[4], xall[7]))
     att_err = ca.norm_2(ca.vertcat(xall[0], xall[3], xall[6]))
-    tel = ca.vertcat(rate_norm, att_err, valid, df_em, t_in[0])
+    ref_offset = ca.norm_2(r_off)
+    tel = ca.vertcat(rate_norm, att_err, valid, df_em, t_in[0], despun[0], ref_offset)
     mode_next = mm.next_mode(mode[0], tel, req[0])
     t_in_next = ca.if_else(mode_next == mode[0], t_in[0] + T, 0.0)
+    # reference transfer Sun-nadir -> orbital frame: offset set at the coarse -> fine 1 switch, then
+    # brought to zero at the slew-rate limit
+    to_fine = ca.logic_and(mode_next == 1, mode[0] == 0)
+    th_st_raw = small_angle_error(q_st, q_ref)
+    r_set = th_st_raw - ca.vertcat(xall[0], xall[3], xall[6])
+    step_r = cfg.ref_slew_rate * T
+    r_decay = r_off - ca.fmin(ca.fmax(r_off, -step_r), step_r)
+    r_off_next = ca.if_else(to_fine, r_set, (1 - flags[0]) * r_decay)
     switch = ca.logic_and(mode_next == 4, mode[0] != 4)
     shift = ca.if_else(switch, zdf_next[iv], 0.0)
     zdf_next = ca.vertcat(zdf_next[:iv], zdf_next[iv] - shift, zdf_next[iv + 1 :])
     v_off_next = v_off[0] + shift
     lo, hi = df.Config().thrust_range
     F_sat = ca.logic_or(F_cmd < lo, F_cmd > hi)
-    z = ca.vertcat(mode, t_in, v_off, xh, tau_prev, zdf)
-    z_next = ca.vertcat(mode_next, t_in_next, v_off_next, xall, tau_ach, zdf_next)
+    z = ca.vertcat(mode, t_in, v_off, xh, tau_prev, bf1, bf2, despun, t_calm, r_off, q_hat, w_hat, d_hat, zdf)
+    z_next = ca.vertcat(mode_next, t_in_next, v_off_next, xall, tau_ach, bf1_next, bf2_next, despun_next,
+                        t_calm_next, r_off_next, qh_n, wh_n, dh_n, zdf_next)  # fmt: skip
     u = ca.vertcat(m_cmd, tau_cmd, F_cmd)
-    out = ca.vertcat(mode[0], xall, ca.vertcat(*e_m_all), tau_des, tau_ach, 1 - gate, F_sat, df_em, rate_norm, att_err)
+    out = ca.vertcat(mode[0], xall, ca.vertcat(*e_m_all), tau_des, tau_ach, use_st * (1 - valid), F_sat, df_em, rate_norm, att_err,
+                     in_despin, w_field, ref_offset, th_cs)  # fmt: skip
     diag = (["mode_now"] + [f"{n}_next" for n in names_of(xh)] + [f"e_m_{c}" for c in "xyz"]
             + [f"tau_des_{c}" for c in "xyz"] + [f"tau_ach_{c}" for c in "xyz"]
-            + ["st_coasting", "thrust_saturated", "df_em", "rate_norm_hat", "att_err_hat"])  # fmt: skip
-    z0 = np.r_[0.0, 0.0, 0.0, np.zeros(9), np.zeros(3), df_ctrl.z0]
+            + ["st_coasting", "thrust_saturated", "df_em", "rate_norm_hat", "att_err_hat", "despinning",
+               "field_rate", "ref_offset"] + [f"theta_BS_meas_{c}" for c in "xyz"])  # fmt: skip
+    z0 = np.r_[0.0, 0.0, 0.0, np.zeros(9), np.zeros(3), np.zeros(6), 0.0, 0.0, np.zeros(3), [1.0, 0, 0, 0], np.zeros(6), df_ctrl.z0]
     return Controller.build(
-        "goce_obc", t=t, z=z, y_meas=ca.vertcat(q_st, q_cs, b, v_meas, st_valid), ref=req, z_next=z_next, u=u,
+        "goce_obc", t=t, z=z, y_meas=ca.vertcat(q_st, s_m, n_m, b, v_meas, st_valid), ref=req, z_next=z_next, u=u,
         out=out, T=T, z0=z0, commands=["m_cmd_x", "m_cmd_y", "m_cmd_z", "tau_cmd_x", "tau_cmd_y", "tau_cmd_z", "F_cmd"], diagnostics=diag,
     )  # fmt: skip
 
@@ -509,7 +699,8 @@ def mission_metrics(ds, mission: Config, settle: float = 100.0, mass: float = go
     -------
     (dict, dict)
         Scalar metrics (margins ``1 - value/bound``, thrust and dipole extremes [N, A m^2], flags) and
-        the arrays ``t, err (n, 3) [rad], a_ng [m/s^2], F [N], mode, sel`` used for them. When drag-free
+        the arrays ``t, err (n, 3) [rad], a_ng [m/s^2], F [N], mode, sel`` used for them; the coarse-
+        pointing figures of :func:`coarse_metrics` are included. When drag-free
         normal mode is never entered, the requirements are evaluated from ``t_request_normal + settle``
         and ``mode_sequence_completed`` is 0. Canuto et al. (2018), Ch 12.2; ECSS-E-ST-60-10C.
     """
@@ -562,11 +753,71 @@ def mission_metrics(ds, mission: Config, settle: float = 100.0, mass: float = go
         "coasting_flag_in_dropout": float(np.all(coast[drop] == 1) and np.all(coast[~drop & (t > 1)] == 0)),
         "ape_during_dropout": float(np.max(np.linalg.norm(err[drop], axis=1))) if drop.any() else 0.0,
     }
+    m.update(coarse_metrics(ds, mission))
     return m, {"t": t, "err": err, "a_ng": a_ng, "F": F, "mode": mode, "sel": sel}
 
 
+def coarse_metrics(ds, mission: Config, window: float = 300.0) -> dict:
+    """Coarse-pointing figures of one run: despin, Sun pointing, magnetic-only actuation, bumpless switch.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A run of the mission loop logged at every tick.
+    mission : Config
+    window : float
+        Final part of coarse pointing over which the Sun-pointing error is taken [s].
+
+    Returns
+    -------
+    dict
+        ``initial_rate`` and ``rate_at_despin_end`` (truth ``|omega_BO_B|``) [rad/s], ``t_despun`` [s]
+        (``inf`` if the despin never ends), ``sun_error_max`` (angle of the solar wings' normal ``-y_B``
+        from the Sun over the last ``window`` of coarse pointing) [rad], ``coarse_thruster_torque_max``
+        (cold-gas torque commanded in coarse pointing) [N m], ``coarse_dipole_max`` [A m^2],
+        ``fine1_model_error_max`` (largest attitude model error over the 60 s after entering fine
+        pointing 1: the reference transfer is bumpless when it stays at the star tracker's noise) [rad]
+        and ``ref_transfer_duration`` (time from fine 1 entry until the reference offset is zero) [s].
+        Canuto et al. (2018), Ch 7.7 and 12.
+    """
+    t = ds["time"].values
+    out, y = ds["out"], ds["y"]
+    mode = out.sel(out_channel="mode_now").values
+    desp = out.sel(out_channel="despinning").values
+    w = np.column_stack([y.sel(y_channel=f"omega_BO_B_{c}").values for c in "xyz"])
+    wn = np.linalg.norm(w, axis=1)
+    coarse = mode == 0
+    k_d = int(np.argmax(desp == 0)) if np.any(desp == 0) else None
+    k_f = int(np.argmax(mode == 1)) if np.any(mode == 1) else None
+    t_end_coarse = t[k_f] if k_f is not None else t[-1]
+    last = coarse & (t >= t_end_coarse - window) & (desp == 0)
+    s_y = y.sel(y_channel="s_B_y").values
+    sun_err = np.arccos(np.clip(-s_y, -1.0, 1.0))
+    tau_cmd = ds["u"].values[:, 3:6]
+    m_app = ds["u_applied"].values[:, :3]
+    em = np.column_stack([out.sel(out_channel=f"e_m_{c}").values for c in "xyz"])
+    r_off = out.sel(out_channel="ref_offset").values
+    if k_f is not None:
+        after = (t > t[k_f]) & (t <= t[k_f] + 60.0)
+        em_max = float(np.max(np.linalg.norm(em[after], axis=1))) if after.any() else np.inf
+        zero = (t > t[k_f]) & (r_off == 0)
+        transfer = float(t[np.argmax(zero)] - t[k_f]) if zero.any() else np.inf
+    else:
+        em_max, transfer = np.inf, np.inf
+    return {
+        "initial_rate": float(wn[0]),
+        "t_despun": float(t[k_d]) if k_d is not None else np.inf,
+        "rate_at_despin_end": float(wn[k_d]) if k_d is not None else np.inf,
+        "sun_error_max": float(np.max(sun_err[last])) if last.any() else np.inf,
+        "coarse_thruster_torque_max": float(np.max(np.abs(tau_cmd[coarse]))) if coarse.any() else 0.0,
+        "coarse_dipole_max": float(np.max(np.abs(m_app[coarse]))) if coarse.any() else 0.0,
+        "fine1_model_error_max": em_max,
+        "ref_transfer_duration": transfer,
+    }
+
+
 def initial_state(cfg: Config, orb: dict) -> dict:
-    """Truth initial state: attitude error about (1, 1, 1)/sqrt 3, small rates, trimmed thrust.
+    """Truth initial state: attitude about (1, 1, 1)/sqrt 3, separation rates, trimmed thrust.
 
     Canuto et al. (2018), Ch 12.
     """
@@ -574,14 +825,16 @@ def initial_state(cfg: Config, orb: dict) -> dict:
     a = np.deg2rad(cfg.initial_error_deg)
     q = np.r_[np.cos(a / 2), np.sin(a / 2) * ax]
     x0 = {f"q_BO_{k}": q[k] for k in range(4)}
-    x0.update({"omega_BO_B_x": 2e-5, "omega_BO_B_y": -1e-5, "omega_BO_B_z": 1e-5})
+    w = np.deg2rad(np.asarray(cfg.initial_rate_deg_s, dtype=float))
+    x0.update({f"omega_BO_B_{c}": w[i] for i, c in enumerate("xyz")})
     x0.update({"v_ng": 0.0, "F_thr": orb["drag_mean"], "d_sto": 0.0})
     return x0
 
 
 def initial_controller_state(cfg: Config, ctrl: Controller) -> np.ndarray:
-    """Controller state at switch-on: the attitude predictor starts from the first coarse measurement
-    (here the initial attitude, whose error is well inside the coarse sensor's 0.5 deg noise).
+    """Controller state at switch-on: the attitude predictor starts from the small-angle error of the
+    initial attitude (overwritten by the coarse measurement while despinning; it matters for runs that
+    start in a later mode, e.g. ``bench-goce``), the field filters from zero.
 
     Canuto et al. (2018), Ch 12.
     """
@@ -622,7 +875,9 @@ def run(cfg: Config) -> StudyResult:
         )
     units = {"ape_att_value": "rad", "rpe_att_value": "rad", "ape_during_dropout": "rad", "dipole_max": "A m^2"}
     units |= {k: "N" for k in ("thrust_min", "thrust_max", "thrust_step_at_switch", "thrust_step_drag_offset")}
-    units |= {"t_enter_df_normal": "s"}
+    units |= {"t_enter_df_normal": "s", "t_despun": "s", "ref_transfer_duration": "s", "coarse_dipole_max": "A m^2"}
+    units |= {"initial_rate": "rad/s", "rate_at_despin_end": "rad/s", "sun_error_max": "rad"}
+    units |= {"coarse_thruster_torque_max": "N m", "fine1_model_error_max": "rad"}
     for k, v in m.items():
         res.add(k, v, units.get(k, "-"))
     req = requirements()
@@ -670,7 +925,8 @@ def _vm_rows(ctrl: Controller, rows: np.ndarray) -> np.ndarray:
 
 
 def _units(ctrl: Controller) -> dict:
-    u = {f"q_st_{k}": "-" for k in range(4)} | {f"q_cs_{k}": "-" for k in range(4)}
+    u = {f"q_st_{k}": "-" for k in range(4)}
+    u |= {f"s_B_{c}_meas": "-" for c in "xyz"} | {f"nadir_B_{c}_meas": "-" for c in "xyz"}
     u |= {f"B_B_{c}_meas": "T" for c in "xyz"} | {"v_meas": "m/s", "st_valid": "-", "mode_request": "-"}
     u |= {f"m_cmd_{c}": "A m^2" for c in "xyz"} | {f"tau_cmd_{c}": "N m" for c in "xyz"} | {"F_cmd": "N"}
     return u
@@ -678,7 +934,8 @@ def _units(ctrl: Controller) -> dict:
 
 def _notes() -> dict:
     n = {f"q_st_{k}": "star tracker q_BO (B relative to the orbital frame O)" for k in range(4)}
-    n |= {f"q_cs_{k}": "coarse Earth/Sun sensor q_BO" for k in range(4)}
+    n |= {f"s_B_{c}_meas": "coarse Earth/Sun sensor: Sun direction, body axes" for c in "xyz"}
+    n |= {f"nadir_B_{c}_meas": "coarse Earth/Sun sensor: nadir direction, body axes" for c in "xyz"}
     n |= {f"B_B_{c}_meas": "magnetometer, body axes" for c in "xyz"}
     n |= {"v_meas": "accumulated along-track velocity increments", "mode_request": "requested mode index or -1"}
     n |= {f"m_cmd_{c}": "torquer dipole, body axes" for c in "xyz"} | {"F_cmd": "ion thrust along +x_B"}
@@ -710,6 +967,13 @@ def check(result: StudyResult) -> list:
         claim("thrust step at the drag-free switch", result["thrust_step_at_switch"], "<=", 2e-3, "N"),
         holds("coasting flag raised exactly during the star-tracker dropout", result["coasting_flag_in_dropout"] == 1),
         claim("attitude error during the dropout", result["ape_during_dropout"], "<=", requirements()["ape"], "rad"),
+        holds("despin completed in coarse pointing (B-dot, torquers only)", np.isfinite(result["t_despun"])),
+        claim("body rate at the end of the despin", result["rate_at_despin_end"], "<=", 0.3 * DEG, "rad/s"),
+        claim("solar wings' normal from the Sun, last 5 min of coarse pointing", result["sun_error_max"], "<=",
+              8 * DEG, "rad"),  # fmt: skip
+        claim("cold-gas torque commanded in coarse pointing", result["coarse_thruster_torque_max"], "<=", 0.0, "N m"),
+        claim("model error in the 60 s after coarse -> fine 1 (bumpless reference transfer)",
+              result["fine1_model_error_max"], "<=", 0.01, "rad"),  # fmt: skip
         claim("generated C vs CasADi step over the whole run", result["c_vs_casadi_rel"], "<=", 1e-12, "-"),
         holds("valgrind clean on 2000 steps", result["valgrind_clean"] == 1),
     ]

@@ -116,6 +116,7 @@ from .wheels import (
     cmg_pyramid_momentum,
     four_wheel_axes,
     imbalance_disturbance,
+    magnetic_allocation,
     magnetic_torque,
     magnetorquer_command,
     pyramid_axes,
@@ -240,4 +241,4 @@ from .orbital_quaternion import orbital_quaternion_predictor
 from .mekf import Mekf, MekfResult, farrenkopf_continuous, farrenkopf_process_noise, farrenkopf_steady_state
 from .sensor_errors import goce_gyro_errors
 from .sensors import goce_star_trackers, mounting_from_boresight
-from .quaternion_predictor import GyroQuaternionPredictor
+from .quaternion_predictor import GyroQuaternionPredictor, TorqueQuaternionPredictor

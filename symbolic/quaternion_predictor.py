@@ -124,4 +124,92 @@ class GyroQuaternionPredictor:
         return C[:, 0:4], C[:, 4:7]
 
 
-__all__ = ["GyroQuaternionPredictor"]
+@dataclass(frozen=True)
+class TorqueQuaternionPredictor:
+    """Gyroless quaternion predictor: rigid-body embedded model driven by the commanded torque.
+
+    For spacecraft without gyros (GOCE-like coarse pointing): the embedded model of the attitude ``q``
+    (of B relative to a reference frame R), its rate ``omega`` (B relative to R, body axes) and a torque
+    disturbance ``d`` [N m] (gyroscopic and environment torques not modelled, the rotation of R),
+    in predictor form with the model error ``e_m = small_angle_error(q_meas, q_hat)`` (in predicted body
+    axes, always small once the predictor has converged, at any attitude):
+
+        q_hat(i+1) = quat_from_small_angle(K_theta e_m) (x) quat_from_rotvec(T omega_hat) (x) q_hat,
+        omega_hat(i+1) = omega_hat + T J^-1 (tau + d_hat - omega_hat x J omega_hat) + K_omega e_m,
+        d_hat(i+1) = d_hat + K_d e_m.
+
+    At small errors each axis is the double integrator + constant-disturbance embedded model of
+    :func:`emcraft.studies.goce.axis_designs` (``theta, omega, d``), so the gains are the per-axis
+    static noise-estimator gains of its asymptotic pole placement (``G L`` of each axis).
+
+    Attributes
+    ----------
+    K_theta : numpy.ndarray, (3,)
+        Attitude correction gains per body axis [-].
+    K_omega : numpy.ndarray, (3,)
+        Rate correction gains [1/s].
+    K_d : numpy.ndarray, (3,)
+        Disturbance correction gains [N m/rad].
+    J_B : numpy.ndarray, (3, 3)
+        Inertia [kg m^2], body axes.
+    T : float
+        Period [s].
+
+    Notes
+    -----
+    Canuto et al. (2018), Ch 6.5 (quaternion predictor, multiplicative correction) and Ch 12 (GOCE
+    coarse pointing without gyros); the gyroscopic term keeps the prediction right at separation rates.
+    """
+
+    K_theta: np.ndarray
+    K_omega: np.ndarray
+    K_d: np.ndarray
+    J_B: np.ndarray
+    T: float
+
+    def __post_init__(self):
+        from .rigid_body import validate_inertia
+
+        for nm in ("K_theta", "K_omega", "K_d"):
+            v = check_finite(nm, getattr(self, nm)).reshape(-1)
+            if v.shape != (3,):
+                raise ShapeError(f"{nm}: expected one gain per body axis, shape (3,), got {v.shape}")
+            object.__setattr__(self, nm, v)
+        if np.any(self.K_theta <= 0) or np.any(self.K_theta >= 2):
+            raise InputError(f"K_theta: expected gains in (0, 2) for a stable attitude loop, got {self.K_theta}")
+        object.__setattr__(self, "J_B", validate_inertia(self.J_B))
+        if not np.isfinite(self.T) or self.T <= 0:
+            raise InputError(f"T: expected a period > 0 [s], got {self.T}")
+
+    def step(self, q_hat, omega_hat, d_hat, tau_B, q_meas):
+        """One predictor step on CasADi expressions.
+
+        Parameters
+        ----------
+        q_hat : casadi.SX, (4,)
+            Prediction of ``q_BR`` for ``t_i`` (unit).
+        omega_hat : casadi.SX, (3,)
+            Predicted rate of B relative to R [rad/s], body axes.
+        d_hat : casadi.SX, (3,)
+            Torque disturbance [N m], body axes.
+        tau_B : casadi.SX, (3,)
+            Torque applied over ``[t_i, t_{i+1})`` [N m], body axes.
+        q_meas : casadi.SX, (4,)
+            Measured ``q_BR`` at ``t_i`` (either sign).
+
+        Returns
+        -------
+        (q_hat_next (4,), omega_hat_next (3,), d_hat_next (3,), e_m (3,) [rad])
+        """
+        J = ca.DM(self.J_B)
+        e_m = small_angle_error(q_meas, q_hat)
+        qp = quat_compose(quat_from_rotvec(self.T * omega_hat), q_hat)
+        qn = quat_compose(quat_from_small_angle(ca.DM(self.K_theta) * e_m), qp)
+        qn = qn / ca.norm_2(qn)
+        acc = ca.solve(J, tau_B + d_hat - ca.cross(omega_hat, ca.mtimes(J, omega_hat)))
+        wn = omega_hat + self.T * acc + ca.DM(self.K_omega) * e_m
+        dn = d_hat + ca.DM(self.K_d) * e_m
+        return qn, wn, dn, e_m
+
+
+__all__ = ["GyroQuaternionPredictor", "TorqueQuaternionPredictor"]

@@ -10,6 +10,7 @@ from emcraft.studies import ch12_magnetic_pointing as mp
 from emcraft.studies import goce
 from emcraft.studies.framework import run_study
 from emcraft.symbolic.errors import InputError
+from emcraft.symbolic.wheels import magnetic_allocation
 
 
 def test_quick_study(tmp_path):
@@ -31,7 +32,7 @@ def test_quick_study(tmp_path):
 def test_allocation_minimises_acceleration_error():
     J = np.diag(goce.goce_inertia("launch"))
     tau, b = ca.SX.sym("tau", 3), ca.SX.sym("b", 3)
-    m, t_ach, s = mp.magnetic_allocation(tau, b, J, 400.0)
+    m, t_ach, s = magnetic_allocation(tau, b, J, 400.0)
     f = ca.Function("f", [tau, b], [m, t_ach, s])
     b0 = np.array([2e-5, 3e-6, 1.5e-5])
     tau0 = np.array([1e-4, -2e-4, 3e-4])
@@ -70,9 +71,9 @@ def test_lqr_schedule_and_linear_model():
 
 def test_bad_input():
     with pytest.raises(InputError, match="J_diag"):
-        mp.magnetic_allocation(ca.SX.sym("t", 3), ca.SX.sym("b", 3), [1.0, -2.0, 3.0], 400.0)
+        magnetic_allocation(ca.SX.sym("t", 3), ca.SX.sym("b", 3), [1.0, -2.0, 3.0], 400.0)
     with pytest.raises(InputError, match="m_max"):
-        mp.magnetic_allocation(ca.SX.sym("t", 3), ca.SX.sym("b", 3), [1.0, 2.0, 3.0], 0.0)
+        magnetic_allocation(ca.SX.sym("t", 3), ca.SX.sym("b", 3), [1.0, 2.0, 3.0], 0.0)
     with pytest.raises(InputError, match="design"):
         mp.pointing_controller(dataclasses.replace(mp.Config(), design="pid"), [], "magnetic")
     with pytest.raises(InputError, match="allocation"):
