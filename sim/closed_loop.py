@@ -8,7 +8,10 @@ A :class:`ClosedLoop` wires (Canuto et al. 2018, Ch 12.1 and 14.1, the EMC contr
   integrated between base ticks with fixed-step RK4 (``substeps`` per tick), inputs held (zero-order hold);
 - **sensors** (:class:`Sensor`): output maps or discrete Models sampled every ``period`` (an integer
   multiple of the base period ``T``), driven by truth outputs, with seeded white noise entering through
-  their disturbances ``w``; a measurement is held between samples;
+  their disturbances ``w``; a measurement is held between samples; opt-in, a sensor's **sample age**
+  ``Sensor(..., age_channel="gnss_age")`` is one more measurement: the time [s] since the held sample was
+  taken (0 at a sample tick, then ``T, 2T, ...``), so the controller can tell a new sample from a held one
+  and propagate a held one to the current time;
 - the onboard **controller**: a :class:`~emcraft.symbolic.controller.Controller` (CasADi step) or a
   :class:`PythonController` (any Python callable, stepped mode only) run every ``controller.T`` with the
   computational delay ``delay_steps``: the command computed at ``t_j`` is applied during
@@ -124,6 +127,26 @@ class Sensor:
         ``{sensor_input: truth_output}``; inputs not listed are wired to the truth output of the same name.
     x0 : array_like, optional
         Initial sensor state, shape ``(model.nx,)`` (default zeros).
+    age_channel : str, optional
+        Name of an extra measurement channel giving the **age of the held sample** [s]: the time since
+        the sample now held was taken, ``age(t_i) = t_i - t_s = (i mod k) T`` with ``k = period / T``
+        (``T`` the loop's base period). It is 0 at each sample tick and ramps ``0, T, 2T, ..., (k-1) T``
+        in between, so a controller reading it knows whether a sample is new (``age < T / 2``) and how
+        far to propagate it (e.g. ``r + v age``). It is appended after the model outputs, logged in
+        ``y_meas`` with unit ``s``, and read by the controller like any other measurement; it is exact
+        (an integer count times ``T``) and identical in stepped, fused VM and fused compiled modes.
+        ``None`` (default): no channel (the sensor behaves as before). Canuto et al. (2018), Ch 12.1
+        (time-tagged measurements of a multi-rate control unit).
+
+    Raises
+    ------
+    ModelError
+        Not a Model, a stateful continuous model, a discrete model with another period, unknown noise
+        names, ``age_channel`` equal to one of the model outputs.
+    ShapeError
+        ``x0`` of the wrong size.
+    InputError
+        Negative noise sigmas, ``age_channel`` not a non-empty string.
     """
 
     model: Model
@@ -131,6 +154,7 @@ class Sensor:
     noise: Mapping[str, float] | None = None
     wiring: Mapping[str, str] = field(default_factory=dict)
     x0: np.ndarray | None = None
+    age_channel: str | None = None
 
     def __post_init__(self):
         m = self.model
@@ -161,6 +185,22 @@ class Sensor:
             raise InputError(f"Sensor {m.name} noise: standard deviations must be >= 0, got {sig}")
         object.__setattr__(self, "_sigma", sig)
         object.__setattr__(self, "wiring", dict(self.wiring))
+        a = self.age_channel
+        if a is not None:
+            if not isinstance(a, str) or not a.strip():
+                raise InputError(
+                    f"Sensor {m.name} age_channel: expected a non-empty channel name (str) or None, got {a!r}"
+                )
+            if a in m.outputs:
+                raise ModelError(
+                    f"Sensor {m.name} age_channel: {a!r} is already an output of the sensor model "
+                    f"({list(m.outputs)}); choose another name, e.g. {m.name + '_age'!r}"
+                )
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        """Measurement channels of the sensor: the model outputs, then ``age_channel`` if any."""
+        return tuple(self.model.outputs) + ((self.age_channel,) if self.age_channel is not None else ())
 
 
 @dataclass(frozen=True, eq=False)
@@ -405,7 +445,9 @@ class ClosedLoop:
             "plant": _model_fields(plant) if isinstance(plant, Model) else plant,
             "controller": controller,
             "sensors": [
-                (_model_fields(s.model), s.period, s.noise, dict(s.wiring), s.x0) if isinstance(s, Sensor) else s
+                (_model_fields(s.model), s.period, s.noise, dict(s.wiring), s.x0, s.age_channel)
+                if isinstance(s, Sensor)
+                else s
                 for s in sensors
             ],
             "actuator": _model_fields(actuator) if isinstance(actuator, Model) else actuator,
@@ -422,6 +464,8 @@ class ClosedLoop:
         self._units = dict(self.truth.units)
         for s in self.sensors:
             self._units.update(s.model.units)
+            if s.age_channel is not None:
+                self._units[s.age_channel] = "s"
         self._units.update(units or {})
         self._frames = dict(frames or {})
         self.name = name
@@ -518,6 +562,16 @@ class ClosedLoop:
                 if o in meas_names:
                     raise ModelError(f"sensors: measurement {o!r} is produced by two sensors; rename one")
                 meas_names.append(o)
+            a = s.age_channel
+            if a is not None:  # the age channel comes right after its sensor's outputs
+                clash = [n for n in meas_names if n == a] or [n for n in tr.outputs + tr.states if n == a]
+                if clash or any(a in o.model.outputs for o in sensors):
+                    raise ModelError(
+                        f"Sensor {s.model.name} age_channel: {a!r} clashes with an existing channel (a sensor "
+                        "measurement, another age channel, or a truth output or state); give the age channel a "
+                        f"unique name, e.g. {s.model.name + '_age'!r}"
+                    )
+                meas_names.append(a)
         self.measurements = tuple(meas_names)
         missing = [n for n in controller.measurements if n not in meas_names]
         if missing:
@@ -784,7 +838,8 @@ class ClosedLoop:
         x, xs, ym, z = st["x"], st["xs"], st["ym"], st["z"]
         buf, u_app, u_cmd, out = st["buf"], st["u_app"], st["u_cmd"], st["out"]
         rows = []
-        s_off = np.cumsum([0] + [s.model.ny for s in self.sensors])
+        s_off = np.cumsum([0] + [len(s.channels) for s in self.sensors])
+        ages = [(k, int(s_off[k]) + s.model.ny, self.k_sens[k]) for k, s in enumerate(self.sensors) if s.age_channel]
         w_off = np.cumsum([nwt] + [s.model.nw for s in self.sensors])
         for i0 in range(0, n_steps, chunk):
             n = min(chunk, n_steps - i0)
@@ -802,9 +857,11 @@ class ClosedLoop:
                     if i % self.k_sens[k] == 0:
                         m = s.model
                         us, ws = y[self._sens_in[k]], W[j, w_off[k] : w_off[k] + m.nw]
-                        ym[s_off[k] : s_off[k + 1]] = np.asarray(m.output(t, xs[k], us, ws, pv[k + 1])).reshape(-1)
+                        ym[s_off[k] : s_off[k] + m.ny] = np.asarray(m.output(t, xs[k], us, ws, pv[k + 1])).reshape(-1)
                         if m.nx:
                             xs[k] = np.asarray(m.dynamics(t, xs[k], us, ws, pv[k + 1])).reshape(-1)
+                for _, ia, ka in ages:  # sample age: whole ticks since the sample times T [s]
+                    ym[ia] = float(i % ka) * T
                 z_log = z
                 if ctrl_tick:
                     ymc = ym[self._ym_index]
@@ -895,6 +952,9 @@ class ClosedLoop:
             ynew = m.output(t, xs[k], us, ww[k + 1], pp[k + 1])
             ym_parts.append(sel(ds, ynew, _rows(ym, off, off + m.ny)))
             off += m.ny
+            if s.age_channel is not None:  # sample age [s]: whole ticks since the sample times T
+                ym_parts.append(ca.fmod(i, self.k_sens[k]) * self.T if ds is not None else ca.SX.zeros(1, 1))
+                off += 1
             xs_next.append(sel(ds, m.dynamics(t, xs[k], us, ww[k + 1], pp[k + 1]), xs[k]) if m.nx else xs[k])
         ym_new = ca.vertcat(*ym_parts) if ym_parts else ca.SX(0, 1)
         ymc = ym_new[list(self._ym_index)] if len(self._ym_index) else ca.SX(0, 1)
@@ -1039,7 +1099,9 @@ def _rebuild_loop(args: dict) -> ClosedLoop:
     a = dict(args)
     a["plant"] = Model(**a["plant"])
     a["actuator"] = Model(**a["actuator"]) if a["actuator"] is not None else None
-    a["sensors"] = [Sensor(Model(**m), per, noise, wiring, x0) for (m, per, noise, wiring, x0) in a["sensors"]]
+    a["sensors"] = [
+        Sensor(Model(**m), per, noise, wiring, x0, age) for (m, per, noise, wiring, x0, age) in a["sensors"]
+    ]
     plant, controller, sensors, actuator = a.pop("plant"), a.pop("controller"), a.pop("sensors"), a.pop("actuator")
     return ClosedLoop(plant, controller, sensors, actuator, **a)
 
