@@ -162,8 +162,14 @@ class Config:
         the star tracker reads the inertial ``q_BN``, a GNSS receiver reads ``r, v`` and the onboard step is
         :func:`gnss_referenced_controller` (orbital quaternion predictor in front of the ``goce`` step).
     gnss_fix_period : float
-        Fix period [s] whose white-noise PSD the receiver reproduces: the receiver is sampled at the control
-        period ``T`` (module docstring) with ``sigma_r, sigma_v`` scaled by ``sqrt(gnss_fix_period / T)``.
+        Sampling period of the GNSS receiver [s] (1 s: the 1 Hz fixes of a GOCE-like receiver), an integer
+        multiple of the control period ``T``; each fix carries its age (``Sensor(age_channel="gnss_age")``).
+    gnss_use_age : bool
+        ``True`` (default): the orbital quaternion predictor reads the fix age, corrects on new fixes only
+        (against its prediction at the fix time) and runs open-loop in between, with gains designed at the
+        fix period (:func:`~emcraft.symbolic.orbital_quaternion.multirate_gains`). ``False``: the age is
+        ignored, the single-rate predictor designed at ``T`` reads the held fix every step (the naive
+        hold, for comparison only: it lags the rotating orbital frame, module docstring).
     oq_f0, oq_alpha : float
         Centre [Hz] and ratio of the geometric spread of the orbital quaternion predictor poles (as
         ``ch11-orbital-quaternion``).
@@ -183,6 +189,7 @@ class Config:
     substeps: int = 2
     orbit_reference: str = "true"
     gnss_fix_period: float = 1.0
+    gnss_use_age: bool = True
     oq_f0: float = 0.003
     oq_alpha: float = 1.5
     compare_gnss: bool = True
@@ -313,20 +320,18 @@ def initial_state(cfg: Config) -> dict:
 
 
 def gnss_receiver(cfg: Config) -> GnssReceiver:
-    """The GNSS receiver of the ``"gnss"`` variant, sampled at the control period ``T``.
+    """The GNSS receiver of the ``"gnss"`` variant: ``GnssReceiver`` defaults (2 m, 0.05 m/s white per fix,
+    3 m Gauss-Markov over 600 s) with fixes every ``gnss_fix_period`` (1 s).
 
-    ``GnssReceiver`` defaults (2 m, 0.05 m/s white, 3 m Gauss-Markov over 600 s) with the white sigmas scaled
-    by ``sqrt(gnss_fix_period / T)``: the same white-noise PSD as fixes every ``gnss_fix_period`` s.
     Canuto et al. (2018), Ch 8.4 and 11.3.
     """
-    d, T = GnssReceiver(), cfg.mission.T
-    k = float(np.sqrt(cfg.gnss_fix_period / T))
-    return GnssReceiver(sigma_r=d.sigma_r * k, sigma_v=d.sigma_v * k, sigma_gm=d.sigma_gm, tau_gm=d.tau_gm, T=T)
+    return replace(GnssReceiver(), T=cfg.gnss_fix_period)
 
 
 def sensors(cfg: Config) -> list[Sensor]:
     """The ``goce`` sensors; with ``orbit_reference="gnss"`` the star tracker reads ``q_BN`` (measurements
-    ``q_st_BN_0..3``) and a GNSS receiver is added (``r_meas_N_x..z`` [m], ``v_meas_N_x..z`` [m/s]).
+    ``q_st_BN_0..3``) and a GNSS receiver is added (``r_meas_N_x..z`` [m], ``v_meas_N_x..z`` [m/s]) at
+    ``gnss_fix_period``, with the age of its held fix ``gnss_age`` [s].
 
     The coarse Earth/Sun sensor still reads ``q_BO`` (an Earth sensor sees the local vertical).
     Canuto et al. (2018), Ch 8 and 12.
@@ -338,7 +343,7 @@ def sensors(cfg: Config) -> list[Sensor]:
     st_bn = replace(st, model=rename(st.model, {f"q_st_{k}": f"q_st_BN_{k}" for k in range(4)}),
                     wiring={f"st_q_BN_{k}": f"q_BN_true_{k}" for k in range(4)})  # fmt: skip
     wiring = {f"r_N_{c}": f"r_true_N_{c}" for c in "xyz"} | {f"v_N_{c}": f"v_true_N_{c}" for c in "xyz"}
-    gnss = Sensor(gnss_receiver(cfg).model(), cfg.mission.T, wiring=wiring)
+    gnss = Sensor(gnss_receiver(cfg).model(), cfg.gnss_fix_period, wiring=wiring, age_channel="gnss_age")
     return [st_bn, *s[1:], gnss]
 
 
@@ -347,18 +352,27 @@ def orbital_predictor(cfg: Config) -> tuple[Controller, np.ndarray]:
     (per-axis embedded model, asymptotic pole placement of three poles around ``oq_f0``), started from the
     initial orbit (``q_ON`` of the first fix up to its noise, ``omega_ON_O = (0, -n, 0)``).
 
+    With ``gnss_use_age`` (default) the embedded model is designed at the fix period ``gnss_fix_period`` and
+    the predictor, stepping at ``T``, corrects on new fixes only (its measurement ``q_ON_fix_age`` is the
+    receiver's ``gnss_age``; ``fix_period`` of
+    :func:`~emcraft.symbolic.orbital_quaternion.orbital_quaternion_predictor`); without it the design is
+    at ``T`` and the held fix is read every step.
+
     Returns
     -------
     (Controller, numpy.ndarray)
-        The predictor and its gains ``(l0, l1, l2)`` [-, 1/s, 1/s^2]. Canuto et al. (2018), Ch 11.3.
+        The predictor and its design gains ``(l0, l1, l2)`` [-, 1/s, 1/s^2] (per fix with ``gnss_use_age``).
+        Canuto et al. (2018), Ch 11.3.
     """
     T = cfg.mission.T
-    pr = design_predictor(axis_embedded_model(T), f=spread_geometric(cfg.oq_f0, cfg.oq_alpha, 3))
+    Tf = cfg.gnss_fix_period if cfg.gnss_use_age else T
+    pr = design_predictor(axis_embedded_model(Tf), f=spread_geometric(cfg.oq_f0, cfg.oq_alpha, 3))
     L = np.asarray(pr.L, dtype=float).ravel()
     r, v = initial_orbit(cfg)
     n = float(np.linalg.norm(np.cross(r, v)) / np.dot(r, r))
     q0 = np.asarray(quat_ON_from_rv(r, v), dtype=float).reshape(4)
-    return orbital_quaternion_predictor(L, T, q0, [0.0, -n, 0.0], name="orbit_reference"), L
+    fix = Tf if cfg.gnss_use_age else None
+    return orbital_quaternion_predictor(L, T, q0, [0.0, -n, 0.0], name="orbit_reference", fix_period=fix), L
 
 
 def gnss_referenced_controller(mission_ctrl: Controller, oq: Controller) -> Controller:
@@ -373,15 +387,17 @@ def gnss_referenced_controller(mission_ctrl: Controller, oq: Controller) -> Cont
     mission_ctrl : Controller
         The ``goce`` step (measurements ``q_st_0..3, q_cs_0..3, B_B_*_meas, v_meas, st_valid``).
     oq : Controller
-        :func:`orbital_predictor` (measurement ``q_ON_meas_0..3``), same period.
+        :func:`orbital_predictor` (measurements ``q_ON_meas_0..3``, and ``q_ON_fix_age`` [s] when it corrects
+        on new fixes only: wired to the receiver's ``gnss_age``), same period.
 
     Returns
     -------
     Controller
         State ``(z_goce, z_oq)``; measurements ``q_st_BN_0..3`` (star tracker, inertial), the other ``goce``
-        measurements, ``r_meas_N_x..z`` [m], ``v_meas_N_x..z`` [m/s]; the ``goce`` references and commands;
-        diagnostics: the ``goce`` ones, ``q_ON_hat_0..3``, ``omega_ON_O_hat_x..z`` [rad/s], ``oq_e_m_x..z``
-        [rad] and ``q_BO_meas_0..3``. Canuto et al. (2018), Ch 11.3 and 12.
+        measurements, ``r_meas_N_x..z`` [m], ``v_meas_N_x..z`` [m/s] (and ``gnss_age`` [s] with a fix-age
+        predictor); the ``goce`` references and commands; diagnostics: the ``goce`` ones, ``q_ON_hat_0..3``,
+        ``omega_ON_O_hat_x..z`` [rad/s], ``oq_e_m_x..z`` [rad] (``oq_fix_new`` with a fix-age predictor) and
+        ``q_BO_meas_0..3``. Canuto et al. (2018), Ch 11.3 and 12.
     """
     if abs(mission_ctrl.T - oq.T) > 1e-12 * mission_ctrl.T:
         raise InputError(f"oq.T: expected the mission period {mission_ctrl.T} s, got {oq.T} s")
@@ -392,16 +408,18 @@ def gnss_referenced_controller(mission_ctrl: Controller, oq: Controller) -> Cont
     rest = symbols(rest_names)
     r_m, v_m = symbols([f"r_meas_N_{c}" for c in "xyz"]), symbols([f"v_meas_N_{c}" for c in "xyz"])
     ref = symbols(list(mission_ctrl.references)) if mission_ctrl.references else ca.SX(0, 1)
-    zo_next, _, out_o = oq.step(t, zo, quat_ON_from_rv(r_m, v_m), ca.SX(0, 1))
+    aged = "q_ON_fix_age" in oq.measurements
+    age = symbols("gnss_age") if aged else ca.SX(0, 1)
+    zo_next, _, out_o = oq.step(t, zo, ca.vertcat(quat_ON_from_rv(r_m, v_m), age), ca.SX(0, 1))
     q_BO_meas = quat_error(q_st, zo[0:4])
     meas = dict(zip(rest_names, ca.vertsplit(rest)))
     meas |= {f"q_st_{k}": q_BO_meas[k] for k in range(4)}
     y_g = ca.vertcat(*[meas[n] for n in mission_ctrl.measurements])
     zg_next, u, out_g = mission_ctrl.step(t, zg, y_g, ref)
-    diag = [*mission_ctrl.diagnostics, *[f"oq_{n}" if n.startswith("e_m_") else n for n in oq.diagnostics]]
+    diag = [*mission_ctrl.diagnostics, *[f"oq_{n}" if n.startswith(("e_m_", "fix_")) else n for n in oq.diagnostics]]
     diag += [f"q_BO_meas_{k}" for k in range(4)]
     return Controller.build(
-        f"{mission_ctrl.name}_gnss", t=t, z=ca.vertcat(zg, zo), y_meas=ca.vertcat(q_st, rest, r_m, v_m),
+        f"{mission_ctrl.name}_gnss", t=t, z=ca.vertcat(zg, zo), y_meas=ca.vertcat(q_st, rest, r_m, v_m, age),
         ref=None if not mission_ctrl.references else ref, z_next=ca.vertcat(zg_next, zo_next), u=u,
         out=ca.vertcat(out_g, out_o, q_BO_meas), T=mission_ctrl.T, z0=np.r_[mission_ctrl.z0, oq.z0],
         commands=mission_ctrl.commands, diagnostics=diag, delay_steps=mission_ctrl.delay_steps,
@@ -490,7 +508,13 @@ def _fly(cfg: Config) -> StudyResult:
         res.add(f"t_enter_{nm}", float(t[np.argmax(mode == k)]) if np.any(mode == k) else np.inf, "s")
     if cfg.orbit_reference == "gnss":
         out = ds["out"]
-        res.add("oq_gains", b["oq_gains"].tolist(), "-, 1/s, 1/s^2", "orbital quaternion predictor gains")
+        res.add("oq_gains", b["oq_gains"].tolist(), "-, 1/s, 1/s^2", "orbital quaternion predictor design gains")
+        res.add("fix_period", cfg.gnss_fix_period, "s", "GNSS receiver sampling period")
+        if "oq_fix_new" in ctrl.diagnostics:
+            age = ds["y_meas"].sel(y_meas_channel="gnss_age").values
+            new = out.sel(out_channel="oq_fix_new").values
+            res.add("oq_fix_fraction", float(np.mean(new)), "-", "fraction of control steps that correct on a new fix")
+            res.add("fix_age_max", float(age.max()), "s", "largest age of the held GNSS fix")
         q_ON = quat_ON_from_rv(np.column_stack([ch(f"r_true_N_{c}") for c in "xyz"]),
                                np.column_stack([ch(f"v_true_N_{c}") for c in "xyz"]))  # fmt: skip
         q_hat = np.column_stack([out.sel(out_channel=f"q_ON_hat_{k}").values for k in range(4)])

@@ -236,7 +236,7 @@ from .frames import (
     spherical_from_cartesian,
 )
 from .spectral import band_rms
-from .orbital_quaternion import orbital_quaternion_predictor
+from .orbital_quaternion import multirate_gains, orbital_quaternion_predictor
 from .mekf import Mekf, MekfResult, farrenkopf_continuous, farrenkopf_process_noise, farrenkopf_steady_state
 from .sensor_errors import goce_gyro_errors
 from .sensors import goce_star_trackers, mounting_from_boresight

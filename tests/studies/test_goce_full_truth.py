@@ -101,6 +101,10 @@ def test_quick_mission_against_the_6dof_truth(tmp_path):
     assert 1e-7 < m["gnss_oq_error_rms"]["value"] < 1e-5  # the predictor is in the loop, and good [rad]
     # the onboard q_BO: star tracker noise (2/15 arcsec) plus the predicted-frame error [rad]
     assert 3e-5 < m["gnss_q_BO_meas_error_rms"]["value"] < 1.5e-4
+    # 1 Hz fixes with their age: one correction every 10 control steps, the held fix at most 0.9 s old
+    assert m["gnss_fix_period"]["value"] == 1.0
+    assert m["gnss_oq_fix_fraction"]["value"] == pytest.approx(0.1, abs=1e-3)
+    assert m["gnss_fix_age_max"]["value"] == pytest.approx(0.9, abs=1e-12)  # [s]
 
 
 def test_orbit_reference_checked():
@@ -127,15 +131,22 @@ def test_gnss_composed_step_is_the_composition():
     r_m, v_m = r + 3.0 * rng.standard_normal(3), v + 0.1 * rng.standard_normal(3)
     meas = {f"q_st_BN_{k}": q_BN[k] for k in range(4)} | {f"r_meas_N_{c}": r_m[i] for i, c in enumerate("xyz")}
     meas |= {f"v_meas_N_{c}": v_m[i] for i, c in enumerate("xyz")} | {f"q_cs_{k}": y[f"q_BO_{k}"] for k in range(4)}
-    meas |= {f"B_B_{c}_meas": y[f"B_B_{c}"] for c in "xyz"} | {"v_meas": 0.0, "st_valid": 1.0}
+    meas |= {f"B_B_{c}_meas": y[f"B_B_{c}"] for c in "xyz"} | {"v_meas": 0.0, "st_valid": 1.0, "gnss_age": 0.0}
+    assert ctrl.measurements[-1] == "gnss_age" and oq.measurements[-1] == "q_ON_fix_age"
     zn, u, out = (np.asarray(a).ravel() for a in ctrl.step(0.0, z, [meas[n] for n in ctrl.measurements], [-1.0]))
     # by hand: predictor on the fix, q_BO from the star tracker and the prediction, then the goce step
-    zo_n, _, _ = oq.step(0.0, z[len(mc.states) :], quat_ON_from_rv(r_m, v_m), [])
+    zo_n, _, _ = oq.step(0.0, z[len(mc.states) :], np.r_[quat_ON_from_rv(r_m, v_m), 0.0], [])
     q_BO = quat_error(q_BN, q_hat)
     mm = {**meas, **{f"q_st_{k}": q_BO[k] for k in range(4)}}
     zg_n, u_g, _ = mc.step(0.0, z[: len(mc.states)], [mm[n] for n in mc.measurements], [-1.0])
     assert np.allclose(zn, np.r_[np.asarray(zg_n).ravel(), np.asarray(zo_n).ravel()], rtol=1e-12, atol=1e-15)
     assert np.allclose(u, np.asarray(u_g).ravel(), rtol=1e-12, atol=1e-15)
+    # a held fix (age 0.5 s): the predictor part runs open-loop, the goce part is unchanged
+    held = [meas[n] if n != "gnss_age" else 0.5 for n in ctrl.measurements]
+    zh = np.asarray(ctrl.step(0.0, z, held, [-1.0])[0]).ravel()
+    zo_h = np.asarray(oq.step(0.0, z[len(mc.states) :], np.r_[quat_ON_from_rv(r_m, v_m), 0.5], [])[0]).ravel()
+    assert np.allclose(zh[len(mc.states) :], zo_h, atol=1e-15) and not np.allclose(zo_h, np.asarray(zo_n).ravel())
+    np.testing.assert_array_equal(zh[: len(mc.states)], zn[: len(mc.states)])
     q_BO_meas = out[[ctrl.diagnostics.index(f"q_BO_meas_{k}") for k in range(4)]]
     assert np.allclose(q_BO_meas, q_BO, atol=1e-14)
     # with the true orbital frame as prediction, q_BO_meas is the truth output q_BO (frames consistent)
