@@ -52,33 +52,41 @@ flown unchanged: no re-tuning was needed against this truth.
 Orbit reference (``Config.orbit_reference``). ``"true"`` (default, all claims above): the star tracker
 reads ``q_BO`` relative to the orbital frame of the integrated orbit, i.e. the onboard orbital frame is the
 true one. ``"gnss"``: the star tracker reads the inertial ``q_BN``, a GNSS receiver
-(:class:`~emcraft.symbolic.sensors.GnssReceiver`) reads ``r, v``, and the onboard step is ONE CasADi
-Controller (:func:`gnss_referenced_controller`, state ``(z_goce, z_oq)``) composing (1) ``q_ON_meas =
-quat_ON_from_rv(r_meas, v_meas)``, (2) the orbital quaternion predictor of ``ch11-orbital-quaternion``
-(:func:`~emcraft.symbolic.orbital_quaternion.orbital_quaternion_predictor`, gains by pole placement on
-``axis_embedded_model``: three poles spread by 1.5 around 3 mHz, at the 0.1 s control period:
-``l = (5.97e-3, 1.13e-4 1/s, 6.70e-7 1/s^2)``), (3) ``q_BO_meas = quat_error(q_BN_meas, q_ON_hat)`` fed
-to the ``goce`` step in place of ``q_st``. The receiver is sampled at the control period, not at 1 Hz: the
-engine holds a slower sensor's sample without a time tag, and a fix held up to 1 s lags the rotating
-orbital frame by up to ``n * 1 s = 1.2 mrad`` (0.6 mrad on average), more than the 0.5 mrad APE bound; a
-real receiver time-tags its fixes. To keep the noise of a 1 Hz receiver, the white sigmas (2 m, 0.05 m/s)
-are scaled by ``sqrt(1 s / 0.1 s)`` (same white-noise PSD); the 3 m / 600 s Gauss-Markov error is
-unchanged. The quick ``"gnss"`` variant is flown by every quick and full run (``Config.compare_gnss``;
-metrics and claims prefixed ``gnss_``) and the ``goce`` requirements hold against the TRUE orbital frame
-(quick, seed 12): APE 0.020 mrad (margin 96 %), RPE 60 s 0.0053 mrad (margin 89 %), attitude ASD ratio
-0.37 (margin 63 %), residual acceleration ASD ratio 0.53 (margin 47 %), mode sequence completed, early
-request refused, coasting flag exactly in the dropout, thrust 3.1-5.6 mN, dipoles up to 337 A m^2;
-quick seeds 1-3: APE 0.019-0.030 mrad, RPE 0.0068-0.0076 mrad, attitude ASD ratio 0.54-0.64, acceleration
-ASD ratio 0.37-0.52. The predicted orbital frame is off the true one by 1.5 urad RMS (x 0.20, y 0.88,
-z 1.22 urad) and 3.4 urad at worst in drag-free normal (claim: at most 10 urad, 2 % of the APE bound; seeds
-1-3: 4.1-4.6 urad); the onboard ``q_BO_meas`` is off the true ``q_BO`` by 74 urad RMS, the star-tracker
+(:class:`~emcraft.symbolic.sensors.GnssReceiver`: 2 m, 0.05 m/s white per fix, 3 m / 600 s Gauss-Markov)
+reads ``r, v`` at its real rate, **1 Hz** (``Config.gnss_fix_period``; the control period is 0.1 s), and
+the engine tags each held fix with its age (``Sensor(age_channel="gnss_age")``: 0 at the fix, then 0.1,
+..., 0.9 s). The onboard step is ONE CasADi Controller (:func:`gnss_referenced_controller`, state
+``(z_goce, z_oq)``) composing (1) ``q_ON_meas = quat_ON_from_rv(r_meas, v_meas)``, (2) the orbital
+quaternion predictor of ``ch11-orbital-quaternion``
+(:func:`~emcraft.symbolic.orbital_quaternion.orbital_quaternion_predictor` with ``fix_period = 1 s``):
+gains by pole placement on ``axis_embedded_model`` at the 1 s fix period (three poles spread by 1.5 around
+3 mHz, ``l = (5.97e-2, 1.13e-3 1/s, 6.70e-6 1/s^2)`` per fix, turned by
+:func:`~emcraft.symbolic.orbital_quaternion.multirate_gains` into the gains of a predictor stepping at
+0.1 s with the same per-fix eigenvalues), the model error formed on a new fix (age 0) against the
+prediction at the fix time, open-loop prediction over the 9 steps in between, (3) ``q_BO_meas =
+quat_error(q_BN_meas, q_ON_hat)`` fed to the ``goce`` step in place of ``q_st``. Without the age (a fix
+held up to 0.9 s and read as current, ``gnss_use_age=False``) the predicted frame lags the rotating orbital
+frame by ``n * 0.45 s = 0.53 mrad`` in pitch on average and the APE is 0.54 mrad, over the 0.5 mrad bound
+(quick, seed 12). The quick ``"gnss"`` variant is flown by every quick and full run
+(``Config.compare_gnss``; metrics and claims prefixed ``gnss_``) and the ``goce`` requirements hold against
+the TRUE orbital frame (quick, seed 12): APE 0.018 mrad (margin 96 %), RPE 60 s 0.0044 mrad (margin 91 %),
+attitude ASD ratio 0.35 (margin 65 %), residual acceleration ASD ratio 0.52 (margin 48 %), mode sequence
+completed, early request refused, coasting flag exactly in the dropout, thrust 3.1-5.6 mN, dipoles up to 337
+A m^2, a correction on 10 % of the control steps and the held fix at most 0.9 s old; quick seeds 1-3: APE
+0.020-0.026 mrad, RPE 0.0063-0.0070 mrad, attitude ASD ratio 0.51-0.55, acceleration ASD ratio 0.37-0.50.
+The predicted orbital frame is off the true one by 1.6 urad RMS (x 0.42, y 0.97, z 1.23 urad) and 3.9 urad at
+worst in drag-free normal (claim: at most 10 urad, 2 % of the APE bound; seeds 1-3: 1.4-1.6 urad RMS,
+3.9-4.4 urad at worst); the onboard ``q_BO_meas`` is off the true ``q_BO`` by 74 urad RMS, the star-tracker
 noise (2/15 arcsec), as with the true reference. The ``"gnss"`` values differ from the ``"true"`` ones by
 the noise realisation (the added receiver changes the random draws), not by the reference: the frame error
-is 1/10 of the APE. Full run (90 min in drag-free normal), ``"gnss"``: APE 0.029 mrad, RPE 0.0064 mrad,
-attitude ASD ratio 0.48, acceleration ASD ratio 0.28, thrust 2.5-6.3 mN, frame error 1.7 urad RMS and 5.2
-urad at worst, every claim passed (run time of both variants 36 s). Not modelled for ``"gnss"``: the
-predictor starts on the true initial ``q_ON`` (the first fix is within a few urad) and the Gauss-Markov
-error of the receiver starts at 0, not from its steady distribution (3 m over 6.6e6 m: 0.5 urad).
+is 1/10 of the APE. Full run (90 min in drag-free normal), ``"gnss"``: APE 0.026 mrad, RPE 0.0063 mrad,
+attitude ASD ratio 0.47, acceleration ASD ratio 0.28, thrust 2.5-6.3 mN, frame error 1.6 urad RMS and 4.9
+urad at worst, every claim passed (run time of both variants 31 s). (Before the age tag, the receiver was
+sampled at the 0.1 s control period with its white sigmas scaled by ``sqrt(10)``: quick frame error 1.5
+urad RMS, 3.4 urad at worst, APE 0.020 mrad; full 1.7 / 5.2 urad, APE 0.029 mrad.) Not modelled for
+``"gnss"``: the predictor starts on the true initial ``q_ON`` (the first fix is within a few urad), the
+Gauss-Markov error of the receiver starts at 0, not from its steady distribution (3 m over 6.6e6 m: 0.5
+urad), and a fix is delivered at the tick it is taken (no receiver latency).
 
 Limits (not modelled or not checked here): drag-free is along ``x_B`` only, as in ``goce`` (the
 cross-track non-gravitational acceleration, mostly the sideslip drag of the co-rotating atmosphere, is

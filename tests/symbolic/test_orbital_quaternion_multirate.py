@@ -55,7 +55,7 @@ def test_correction_on_new_fixes_only():
     assert out[-1] == 1.0 and np.allclose(out[:-1], outr, atol=1e-15)
 
 
-def _frame_error(predictor, use_age, n_s=900.0, T=0.1, k=10):
+def _frame_error(use_age, n_s=600.0, T=0.1, k=10):
     """Circular 255 km orbit (analytic), noise-free fixes every k T held; predicted vs true q_ON [rad]."""
     mu, a, inc = 3.986004418e14, 6378137.0 + 255e3, np.radians(96.7)
     n = np.sqrt(mu / a**3)
@@ -64,27 +64,25 @@ def _frame_error(predictor, use_age, n_s=900.0, T=0.1, k=10):
     r = a * np.column_stack([c, s * np.cos(inc), s * np.sin(inc)])
     v = a * n * np.column_stack([-s, c * np.cos(inc), c * np.sin(inc)])
     q_true = quat_ON_from_rv(r, v)
+    if use_age:
+        predictor = orbital_quaternion_predictor(L_FIX, T, q_true[0], [0.0, -n, 0.0], fix_period=k * T)
+    else:  # the single-rate design at T reading the held fix as if it were current
+        predictor = orbital_quaternion_predictor(L_FIX / k, T, q_true[0], [0.0, -n, 0.0])
     z = predictor.z0.copy()
-    z[:4] = q_true[0]
     err = np.empty((t.size, 3))
     for i in range(t.size):
         j = (i // k) * k  # the held fix was taken at tick j
-        age = (i - j) * T
-        y = np.r_[q_true[j], age] if use_age else q_true[j]
-        zn = np.asarray(predictor.step(t[i], z, y, [])[0]).ravel()
+        y = np.r_[q_true[j], (i - j) * T] if use_age else q_true[j]
         err[i] = small_angle_error(z[:4] / np.linalg.norm(z[:4]), q_true[i])
-        z = zn
+        z = np.asarray(predictor.step(t[i], z, y, [])[0]).ravel()
     return err, n
 
 
 def test_time_tagged_fixes_remove_the_hold_lag():
-    """Held 1 Hz fixes read every 0.1 s lag the orbital frame by n * 0.45 s on average; with the age the
-    predictor corrects at the fix time and the error is below 0.2 urad (noise-free fixes)."""
-    n0 = 1.17e-3
-    aged = orbital_quaternion_predictor(L_FIX, 0.1, [1, 0, 0, 0], [0.0, -n0, 0.0], fix_period=1.0)
-    err, n = _frame_error(aged, True)
-    assert np.max(np.abs(err[-3000:])) < 2e-7  # [rad], the last 300 s (0.08 urad: the initial rate offset)
-    naive = orbital_quaternion_predictor(L_FIX / 10, 0.1, [1, 0, 0, 0], [0.0, -n0, 0.0])
-    err_h, _ = _frame_error(naive, False)
-    pitch = np.mean(err_h[-3000:, 1])
+    """Noise-free 1 Hz fixes of a frame at constant rate, read every 0.1 s: with the age the prediction
+    tracks the orbital frame exactly; read as current, the held fixes lag it by n * 0.45 s on average."""
+    err, n = _frame_error(True)
+    assert np.max(np.abs(err)) < 1e-12  # [rad]
+    err_h, _ = _frame_error(False)
+    pitch = np.mean(err_h[-2000:, 1])  # the last 200 s (poles 2-4.5 mHz: settled)
     assert abs(abs(pitch) - n * 0.45) < 0.01 * n * 0.45  # 0.53 mrad: the mean lag of a held fix
