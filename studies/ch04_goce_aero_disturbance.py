@@ -10,7 +10,10 @@ orbital frequency (damping <= 0.05: eigenvalues within 1e-3 of the unit circle) 
 compared through its expected Welch estimate (exact for the oscillators from their autocovariance and the
 Hann window, so the deterministic orbital lines are fitted as nearly undamped oscillators) -- reproduces
 the drag PSD over 0.1-100 mHz within 1.5 dB RMS and 4 dB at worst over 10 log-spaced bins per decade.
-The aerodynamic yaw torque is restoring (weathercock stability from the rear fins), and solar radiation
+The aerodynamic yaw torque is restoring (weathercock stability from the rear fins; quadratic in the angle
+in this hyperthermal C_D model, ~2.6 uN m at 1 deg; the linear stiffness of the same panels with thermal
+motion and diffuse re-emission, Sentman, is reported: 7.2e-3 pitch / 3.8e-3 yaw N m/rad at the
+orbit-mean density), and solar radiation
 pressure on the same panels (conical shadow, low-precision Sun) stays below 5 % of the drag; the IGRF-13
 field along the orbit lies in 15-65 uT (measured 20.7-58.4 uT). Measured
 (full run, 32 orbits, seeds 1-4): mean drag 4.2-4.3 mN, fit 0.48-0.67 dB RMS and 1.5-2.0 dB worst bin,
@@ -28,7 +31,7 @@ import numpy as np
 
 from ..design.disturbance_fit import fit_psd, log_bins
 from ..sim.integrate import integrate
-from ..symbolic.aero import aero_force_torque, atmosphere_relative_velocity
+from ..symbolic.aero import DiffuseGas, aero_force_torque, aero_stiffness, atmosphere_relative_velocity
 from ..symbolic.atmosphere import altitude, density_exponential
 from ..symbolic.constants import R_EARTH
 from ..symbolic.disturbances import Oscillator, RandomWalk, WhiteNoise
@@ -186,6 +189,10 @@ def run(cfg: Config) -> StudyResult:
     Rz = np.array([[np.cos(ang), np.sin(ang), 0], [-np.sin(ang), np.cos(ang), 0], [0, 0, 1]])
     tz = aero_force_torque(Rz @ v0n, float(np.mean(rho)), panels, cfg.cd)[1][2]
     res.add("yaw_torque_per_deg", float(tz), "N m", "aerodynamic yaw torque for a +1 deg yaw offset (restoring if < 0)")
+    # linear weathervane stiffness: zero in the hyperthermal model above (its fin torque is quadratic, so the
+    # per-degree torque is a secant); the diffuse-re-emission (Sentman) model of the same panels gives it
+    K = aero_stiffness(panels, float(np.mean(rho)), float(np.mean(speed)), DiffuseGas())
+    res.add("aero_stiffness_diffuse", np.diag(K).tolist(), "N m/rad", "roll/pitch/yaw -d tau/d theta, Sentman panels")
 
     f, S = welch_psd(drag, cfg.T, nperseg=cfg.nperseg)
     comps = [RandomWalk(0.0)] + [Oscillator(k * f_orb, 0.0, 0.01) for k in cfg.harmonics]

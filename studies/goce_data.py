@@ -48,3 +48,37 @@ def goce_inertia(epoch: str = "launch") -> np.ndarray:
     d = goce(f"inertia_{epoch}_diag")
     ixy, izx, iyz = goce("inertia_launch_products")
     return np.array([[d[0], -ixy, -izx], [-ixy, d[1], -iyz], [-izx, -iyz, d[2]]])
+
+
+@cache
+def goce_aero_stiffness() -> tuple[float, float]:
+    """Aerodynamic (weathervane) pitch and yaw stiffness of the GOCE-like panel model [N m/rad].
+
+    ``K = -d tau_B / d theta_B`` (positive: restoring) at the nominal attitude (body x along the
+    relative wind), the exact Jacobian of :func:`emcraft.symbolic.aero.aero_stiffness` for the 18-panel
+    :func:`emcraft.symbolic.panels.goce_like_panels` geometry (``length``, ``width`` of this file; rear
+    wings 2 x 1.5 m^2 at 1.9 m aft, fins 2 x 0.5 m^2 at 2.15 m aft), the density of the exponential
+    atmosphere at ``mean_altitude_km`` (6.5e-11 kg/m^3) and the circular speed (7.75 km/s), with the
+    diffuse-re-emission gas of :class:`emcraft.symbolic.aero.DiffuseGas` (900 K, 19 g/mol, speed ratio 8.7,
+    wall 300 K, energy accommodation 0.93). Roughly ``q [A_plate l_plate C_N_alpha + A_edge l_edge C_t0]``
+    with ``C_N_alpha = 2/S (2/sqrt(pi) + sqrt(pi) r/2) = 0.66`` /rad for the plates facing the rotation
+    (wings in pitch, fins in yaw) and the grazing skin friction ``C_t0 = 2/(S sqrt(pi)) = 0.13`` of the
+    plates turning edge-wise (fins in pitch, wings in yaw); the closed centrally symmetric prism gives
+    none. Computed once (cached). Canuto et al. (2018), Ch 4.4 and 12; Sentman (1961).
+
+    Returns
+    -------
+    (k_pitch, k_yaw) : tuple of float
+        About body y and z [N m/rad]: 7.86e-3 and 4.20e-3. The entry ``aero_stiffness_pitch_yaw`` of
+        goce.json (0.02, used by the ``goce`` truth and ``ch12-magnetic-pointing``) states the discrepancy.
+    """
+    from ..symbolic.aero import aero_stiffness
+    from ..symbolic.atmosphere import density_exponential
+    from ..symbolic.constants import MU_EARTH, R_EARTH
+    from ..symbolic.panels import goce_like_panels
+
+    h = goce("mean_altitude_km") * 1e3
+    speed = float(np.sqrt(MU_EARTH / (R_EARTH + h)))
+    rho = float(np.asarray(density_exponential(h)))
+    K = aero_stiffness(goce_like_panels(length=goce("length"), width=goce("width")), rho, speed)
+    return float(K[1, 1]), float(K[2, 2])

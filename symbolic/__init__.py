@@ -95,7 +95,14 @@ from .thrusters import (
 from .allocation import Allocator
 from .gyro import RigEmbeddedModel, rig_controller, spinning_mass_gyro
 from .panels import PanelModel, goce_like_panels
-from .aero import DRAG_COEFFICIENT, aero_force_torque, atmosphere_relative_velocity
+from .aero import (
+    DRAG_COEFFICIENT,
+    DiffuseGas,
+    aero_force_torque,
+    aero_force_torque_diffuse,
+    aero_stiffness,
+    atmosphere_relative_velocity,
+)
 from .sun import R_SUN, shadow_conical, shadow_cylindrical, sun_position
 from .srp import SOLAR_PRESSURE_1AU, solar_pressure, srp_force_torque
 from .magnetic import dipole_field, igrf_coefficients, igrf_dipole, igrf_field, igrf_ned

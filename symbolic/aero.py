@@ -16,7 +16,11 @@ The atmosphere co-rotates with the Earth: ``v_rel_N = v_BN_N - omega_E x r_BN_N`
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import casadi as ca
+import numpy as np
 
 from .arrays import dual
 from .constants import OMEGA_EARTH
@@ -111,4 +115,189 @@ def aero_force_torque(v_rel_B, rho, panels: PanelModel, cd: float = DRAG_COEFFIC
     return aero_panels_dual(v_rel_B, rho, panels, float(cd))
 
 
-__all__ = ["DRAG_COEFFICIENT", "atmosphere_relative_velocity", "aero_force_torque"]
+GAS_CONSTANT = 8.314462618
+"""Molar gas constant [J/(mol K)] (CODATA 2018, exact)."""
+
+
+@dataclass(frozen=True)
+class DiffuseGas:
+    """Free-molecular gas and gas-surface interaction of :func:`aero_force_torque_diffuse` (SI units).
+
+    Attributes
+    ----------
+    t_inf : float
+        Ambient (exospheric) temperature [K]: sets the molecular speed ratio
+        ``S = |v| / sqrt(2 R t_inf / molar_mass)`` (proposal 900 K: GOCE flew near solar minimum,
+        NRLMSISE-00 gives 700-1000 K at 255 km).
+    molar_mass : float
+        Mean molar mass of the ambient gas [kg/mol] (proposal 0.019: ~70 % O, ~30 % N2 at 255 km).
+    t_wall : float
+        Surface temperature [K] (proposal 300 K).
+    accommodation : float
+        Energy accommodation ``alpha`` in ``[0, 1]``: the re-emission temperature is
+        ``T_re = (1 - alpha) M |v|^2 / (3 R) + alpha t_wall`` (Sentman 1961; Moe and Moe 2005; alpha = 0.93
+        is the value of Doornbos 2012 for GOCE/CHAMP-era satellite drag, proposal).
+    sigma_n, sigma_t : float
+        Normal and tangential momentum accommodation in ``[0, 1]`` (1 = fully diffuse re-emission,
+        Maxwell/Sentman; 0 = specular).
+    """
+
+    t_inf: float = 900.0
+    molar_mass: float = 0.019
+    t_wall: float = 300.0
+    accommodation: float = 0.93
+    sigma_n: float = 1.0
+    sigma_t: float = 1.0
+
+    def __post_init__(self):
+        for nm in ("t_inf", "molar_mass", "t_wall"):
+            v = getattr(self, nm)
+            if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+                raise InputError(f"{nm}: expected a finite positive number (SI), got {v!r}")
+        for nm in ("accommodation", "sigma_n", "sigma_t"):
+            v = getattr(self, nm)
+            if not isinstance(v, int | float) or not 0.0 <= v <= 1.0:
+                raise InputError(f"{nm}: expected an accommodation coefficient in [0, 1], got {v!r}")
+
+    def thermal_speed(self) -> float:
+        """Most probable ambient molecular speed ``sqrt(2 R T / M)`` [m/s]."""
+        return math.sqrt(2 * GAS_CONSTANT * self.t_inf / self.molar_mass)
+
+
+def _diffuse(v_rel_B, rho, panels: PanelModel, gas: DiffuseGas):
+    speed = ca.sqrt(ca.dot(v_rel_B, v_rel_B) + _TINY_SPEED2)
+    vhat = v_rel_B / speed
+    S = speed / gas.thermal_speed()
+    t_re = (1 - gas.accommodation) * gas.molar_mass * speed**2 / (3 * GAS_CONSTANT) + gas.accommodation * gas.t_wall
+    r = ca.sqrt(t_re / gas.t_inf)
+    q = 0.5 * rho * speed**2
+    sn, st = gas.sigma_n, gas.sigma_t
+    sqpi = math.sqrt(math.pi)
+    f = 0 * v_rel_B
+    tau = 0 * v_rel_B
+    for n_k, a_k, c_k in zip(panels.normals, panels.areas, panels.centres):
+        n = ca.DM(n_k)
+        g = ca.dot(n, vhat)
+        x = S * g
+        ex, er = ca.exp(-(x**2)), 1 + ca.erf(x)
+        cp = ((2 - sn) / sqpi * x + sn / 2 * r) * ex + ((2 - sn) * (x**2 + 0.5) + sn / 2 * sqpi * r * x) * er
+        cp = cp / S**2
+        ct = st / (S * sqpi) * (ex + sqpi * x * er)
+        f_k = -q * a_k * (cp * n + ct * (vhat - g * n))
+        f = f + f_k
+        tau = tau + ca.cross(ca.DM(c_k), f_k)
+    return f, tau
+
+
+@dual((3,), (), out=[(3,), (3,)])
+def aero_diffuse_dual(v_rel_B, rho, panels, gas):
+    return _diffuse(v_rel_B, rho, panels, gas)
+
+
+def aero_force_torque_diffuse(v_rel_B, rho, panels: PanelModel, gas: DiffuseGas | None = None):
+    """Free-molecular force and torque with thermal motion and diffuse re-emission (Schaaf-Chambre/Sentman).
+
+    Each one-sided panel (outward normal ``n``, area ``A``, incidence ``gamma = n . v_hat``, positive on
+    the windward side, speed ratio ``S``, ``x = S gamma``) gets the pressure and shear of a flat plate in
+    a drifting Maxwellian gas (Schaaf and Chambre 1958; Sentman 1961; Storch 2002, eq. 10-11 in its
+    ``sigma`` form)::
+
+        C_p = [((2 - s_n)/sqrt(pi) x + s_n r/2) e^{-x^2} + ((2 - s_n)(x^2 + 1/2) + s_n sqrt(pi) r x/2)(1 + erf x)] / S^2
+        C_t = s_t / (S sqrt(pi)) [e^{-x^2} + sqrt(pi) x (1 + erf x)]
+        f   = -q A (C_p n + C_t (v_hat - gamma n)),   q = rho |v|^2 / 2,   r = sqrt(T_re / T_inf)
+
+    applied at the panel centre; the torque is ``c x f``. Leeward and grazing panels get the thermal
+    flux, so a fin aligned with the flow gets a normal force LINEAR in its incidence (the weathervane
+    stiffness), unlike the hyperthermal model of :func:`aero_force_torque` whose fin force is quadratic.
+    For ``S -> inf`` and ``s_n = s_t = 1`` a windward panel gets ``-2 q A gamma v_hat`` plus the
+    re-emission push ``-sqrt(pi) r/S q A gamma n``: :func:`aero_force_torque` with ``C_D = 2``.
+
+    Parameters
+    ----------
+    v_rel_B : array_like or casadi, shape ``(3,)`` or ``(n, 3)``
+        Velocity of the spacecraft relative to the atmosphere, body components [m/s].
+    rho : array_like or casadi, scalar or ``(n,)``
+        Atmospheric density [kg/m^3].
+    panels : PanelModel
+        Panel geometry (body frame, centres relative to the centre of mass; both faces of thin plates).
+    gas : DiffuseGas, optional
+        Ambient temperature, molar mass, wall temperature, accommodation (default :class:`DiffuseGas`).
+
+    Returns
+    -------
+    f_B : shape ``(3,)`` or ``(n, 3)`` [N]
+        Aerodynamic force, body components.
+    tau_B : shape ``(3,)`` or ``(n, 3)`` [N m]
+        Aerodynamic torque about the centre of mass, body components.
+
+    Raises
+    ------
+    InputError
+        ``panels`` not a :class:`PanelModel`, ``gas`` not a :class:`DiffuseGas`; NaN inputs.
+
+    Notes
+    -----
+    Canuto et al. (2018), Ch 4.4 (panel model); Schaaf and Chambre, *Flow of Rarefied Gases* (1958);
+    Sentman, LMSC-448514 (1961); Storch, RAND MR-1516 (2002). Panels do not shade each other.
+    """
+    _check_panels(panels, 1.0)
+    gas = DiffuseGas() if gas is None else gas
+    if not isinstance(gas, DiffuseGas):
+        raise InputError(f"gas: expected a DiffuseGas, got {type(gas).__name__}")
+    return aero_diffuse_dual(v_rel_B, rho, panels, gas)
+
+
+def aero_stiffness(panels: PanelModel, rho: float, speed: float, gas: DiffuseGas | None = None) -> np.ndarray:
+    """Aerodynamic attitude stiffness ``K = -d tau_B / d theta_B`` [N m/rad] at the nominal attitude.
+
+    The body is rotated by the small angles ``theta_B`` (roll, pitch, yaw about body x, y, z) away from
+    the nominal attitude in which the relative wind is ``v_rel_B = (speed, 0, 0)``, so
+    ``v_rel_B(theta) = v0 - theta x v0``; ``K`` is the exact CasADi Jacobian of the torque of
+    :func:`aero_force_torque_diffuse` there. A positive diagonal entry is restoring (weathervane).
+
+    Parameters
+    ----------
+    panels : PanelModel
+        Panel geometry, centres relative to the centre of mass [m].
+    rho : float
+        Density [kg/m^3], ``> 0``.
+    speed : float
+        Speed relative to the atmosphere [m/s], ``> 0``.
+    gas : DiffuseGas, optional
+        Gas-surface interaction (default :class:`DiffuseGas`).
+
+    Returns
+    -------
+    K : ndarray, shape ``(3, 3)`` [N m/rad]
+        ``K[i, j] = -d tau_i / d theta_j``; ``K[1, 1]`` pitch, ``K[2, 2]`` yaw.
+
+    Raises
+    ------
+    InputError
+        Non-positive or non-finite ``rho`` / ``speed``, or the errors of :func:`aero_force_torque_diffuse`.
+
+    Notes
+    -----
+    Canuto et al. (2018), Ch 4.4 and 7.4 (weathercock stiffness of the aerodynamic torque). The
+    hyperthermal model of :func:`aero_force_torque` has zero linear stiffness for aligned fins (its
+    fin torque is quadratic in the angle), which is why the stiffness uses the diffuse model.
+    """
+    for nm, v in (("rho", rho), ("speed", speed)):
+        if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+            raise InputError(f"{nm}: expected a finite positive number (SI), got {v!r}")
+    th = ca.SX.sym("theta", 3)
+    v0 = ca.DM([float(speed), 0.0, 0.0])
+    _, tau = aero_force_torque_diffuse(v0 - ca.cross(th, v0), float(rho), panels, gas)
+    jac = ca.Function("aero_stiffness", [th], [-ca.jacobian(tau, th)])
+    return np.asarray(jac(np.zeros(3)))
+
+
+__all__ = [
+    "DRAG_COEFFICIENT",
+    "GAS_CONSTANT",
+    "DiffuseGas",
+    "atmosphere_relative_velocity",
+    "aero_force_torque",
+    "aero_force_torque_diffuse",
+    "aero_stiffness",
+]
