@@ -356,7 +356,7 @@ def build(cfg: Config, allocation: str = "magnetic") -> dict:
     designs = axis_designs(cfg) if allocation == "magnetic" else [goce.axis_designs(gc)[a][2] for a in range(3)]
     ctrl = pointing_controller(cfg, designs, allocation)
     sens = goce.sensors(gc)
-    sens = [sens[0], sens[2]]  # star tracker q_BO, magnetometer
+    sens = [x for x in sens if x.model.name in ("star_tracker", "magnetometer")]  # star tracker q_BO, magnetometer
     exo = {"F_act": orb["drag_mean"]}
     names = ["m_cmd_x", "m_cmd_y", "m_cmd_z"]
     outs = ["m_B_x", "m_B_y", "m_B_z"]

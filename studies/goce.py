@@ -1,40 +1,68 @@
-"""The GOCE-like mission: five modes around one mission state predictor, drag-free with ion thrusters,
-pointing with magnetic torquers and cold-gas thrusters, and the generated onboard controller (Canuto et al. 2018,
-Ch 12; Canuto, Automatica 44(7) 2008).
+"""The GOCE-like mission: five modes around one mission state predictor, despin and Sun pointing with the
+magnetic torquers, fine pointing with torquers and cold-gas thrusters, drag-free with ion thrusters, and the
+generated onboard controller (Canuto et al. 2018, Ch 12; Canuto, Automatica 44(7) 2008).
 
 The onboard step (one CasADi Function, exported to C) holds:
 
-- the **mission state predictor**: three per-axis attitude predictors (embedded model: axis inertia
-  double integrator + a torque disturbance state, noise on the three states, asymptotic pole placement)
-  and the along-track drag-free predictor of ``ch11-drag-free``. Logic variables (one flag per mode,
-  :mod:`emcraft.symbolic.modes`) switch the attitude measurement (coarse Earth/Sun sensor in mode 1, star
-  tracker after) and the noise-estimator and control gains (three gain sets). A star-tracker dropout
-  (``st_valid = 0``) makes the predictor coast and raises a flag;
-- the **control laws**: per-axis state feedback + disturbance rejection giving a torque demand. The
-  magnetic torquers give the part of it orthogonal to the measured field (projection and dipole
-  saturation, :func:`emcraft.symbolic.wheels.magnetorquer_command`); the cold-gas thrusters (GOCE carries
-  eight) give the rest, the component along the field. The torque actually commanded (``m x b`` plus the
-  thruster torque) is the command the embedded model sees. A magnetic-only variant with this per-axis design
-  diverges (no yaw torque near the poles, yaw torque coupled to a 16x lighter roll axis elsewhere);
-  magnetic-only pointing as GOCE flew it is the study ``ch12-magnetic-pointing`` (a time-varying LQR on
-  the predicted field: bounded over a day, APE 4.7 mrad, no cold gas). Drag-free: the drag predictor of
-  ``ch11`` runs from the start with the thrust actually commanded; the thrust is nominal in modes 1-3,
-  the predicted drag fed forward in mode 4 (preparatory) and the ``ch11`` control law in mode 5
-  (normal), so the loop closes on a thrust that already matches the drag, at any drag level;
+- the **mission state predictor**: a gyroless quaternion predictor for coarse pointing
+  (:class:`emcraft.symbolic.quaternion_predictor.TorqueQuaternionPredictor`: rigid-body embedded model
+  driven by the torque actually produced, gyroscopic term included, multiplicative correction, gains of
+  the per-axis asymptotic pole placement at 10 mHz), three per-axis attitude predictors for fine
+  pointing (axis inertia double integrator + torque disturbance, asymptotic pole placement, three gain
+  sets), and the along-track drag-free predictor of ``ch11-drag-free``. Logic variables (one flag per
+  mode, :mod:`emcraft.symbolic.modes`, plus ``despun`` inside coarse pointing) switch the measurements
+  (coarse Earth/Sun sensor in mode 1, star tracker after), the gains and the laws. A star-tracker
+  dropout (``st_valid = 0``) or an eclipse in coarse pointing (no Sun for the coarse sensor) makes the
+  predictor coast and raises a flag;
+- **coarse pointing** (mode 1, torquers only, no cold gas): after separation the B-dot law on the
+  magnetometer (field direction through two 2 s filters, one-step difference, gain 4x the
+  ``2 n (1 + sin xi_m) J_min`` of ``ch07-bdot-detumbling``) despins the spacecraft; ``despun`` latches when
+  the field-direction rate has stayed below 3 mrad/s for 300 s. Then **Sun-nadir pointing**: the coarse
+  Earth/Sun sensor's Sun and nadir directions give ``q_BS`` by TRIAD (Sun first: the solar wings' normal
+  ``-y_B`` on the Sun, ``+z_B`` on the nadir projected orthogonal to it; for this dawn-dusk orbit the frame
+  S is the orbital frame tilted by the Sun's 7.6 deg offset from the orbit normal), and an
+  inertia-weighted PD (0.5 mHz, critically damped, no disturbance feedback: passive at any attitude)
+  on the predicted attitude and rate, distributed by the inertia-weighted least-squares torquer
+  allocation :func:`emcraft.symbolic.wheels.magnetic_allocation` (the plain projection let yaw
+  demands spin the 16x lighter roll axis: the acquisition diverged);
+- **fine pointing**: per-axis state feedback + disturbance rejection; the magnetic torquers give the
+  part of the demand orthogonal to the measured field, the cold-gas thrusters (GOCE carries eight) the
+  rest. The torque actually commanded is the command the embedded models see. At the coarse -> fine 1
+  switch the attitude reference moves from S to the orbital frame without a bump: a reference offset
+  ``r = theta_st - theta_hat`` is set (the predictor sees no step) and brought to zero at 0.2 mrad/s per
+  axis; fine 2 is entered only when ``r = 0``. Magnetic-only fine pointing (GOCE as flown) is
+  ``ch12-magnetic-pointing`` (time-varying LQR, APE 4.7 mrad, no cold gas);
+- **drag-free**: the drag predictor of ``ch11`` runs from the start with the thrust actually commanded;
+  the thrust is nominal in modes 1-3, the predicted drag fed forward in mode 4 (preparatory) and the
+  ``ch11`` control law in mode 5 (normal), so the loop closes on a thrust that already matches the drag;
 - the **mode manager**: (1) coarse pointing, (2) fine pointing 1, (3) fine pointing 2, (4) drag-free
-  preparatory, (5) drag-free normal, with entry conditions on predicted rates, attitude errors, sensor
-  validity and the drag model error. Requests that violate them are refused (the mode is kept).
+  preparatory, (5) drag-free normal, with entry conditions on the despin, predicted rates and attitude
+  errors, sensor validity, the reference offset and the drag model error. Requests that violate them are
+  refused (the mode is kept) with the reasons.
 
-Truth: GOCE-like inertia (pitch unstable in gravity gradient) in a 255 km circular orbit of 96.7 deg,
-gravity-gradient torque, magnetic torquers (400 A m^2) in the IGRF-2020 tilted dipole rotating with the
-Earth, an environment torque (constant + orbital harmonic, proposal), the drag-free truth of ``ch11``
-(ion thruster range, resolution, slew, lag), star tracker (2/15 arcsec), coarse sensor (0.5 deg),
-magnetometer (100 nT), accelerometer (2e-11 m/s^2/sqrt(Hz)).
+Truth: GOCE-like inertia (pitch unstable in gravity gradient) on a 255 km circular dawn-dusk orbit of
+96.7 deg (Sun from :func:`emcraft.symbolic.sun.sun_position` at 2009-11-01: 82 deg from the orbit plane,
+no eclipse; the Earth's cylindrical shadow is modelled), gravity-gradient torque, magnetic torquers
+(400 A m^2) in the IGRF-2020 tilted dipole rotating with the Earth, an environment torque (constant +
+orbital harmonic, proposal) and the fins' weathervane stiffness (0.02 N m/rad, proposal; see
+``goce.json``), the drag-free truth of ``ch11`` (ion thruster range, resolution, slew, lag); sensors:
+star tracker (2/15 arcsec), coarse Earth/Sun sensor (Sun and nadir directions, 0.5 deg per axis, Sun
+presence), magnetometer (100 nT), accelerometer (2e-11 m/s^2/sqrt(Hz)). Separation: 120 deg from the
+orbital frame, rates (2, -1.5, 1) deg/s (quick: (0.5, -0.4, 0.3) deg/s).
 
-Claims (full: the mode sequence then one orbit in drag-free normal mode; quick: a 20 min normal phase):
+Claims (full: separation -> despin -> Sun pointing -> fine 1 -> fine 2 -> DF prep -> one orbit of
+drag-free normal, 22 400 s; quick: lower separation rates, a 20 min normal phase, 7700 s); measured
+values full / quick (seed 12):
 
 - the mode sequence coarse -> fine 1 -> fine 2 -> drag-free preparatory -> drag-free normal is
-  completed; an early request of drag-free normal (during coarse pointing) is refused;
+  completed (fine 1 entered at 13 743 / 4 630 s); an early request of drag-free normal (during coarse
+  pointing) is refused;
+- coarse pointing with the torquers only: the despin ends (7 110 / 1 690 s after separation from 2.7 /
+  0.7 deg/s) with the body rate below 0.3 deg/s (0.04 / 0.09 deg/s); over the last 5 min of coarse
+  pointing the solar wings' normal is within 8 deg of the Sun (3.8 / 5.1 deg); no cold-gas torque is
+  commanded; the model error over the 60 s after the switch to fine 1 stays below 10 mrad, the coarse
+  sensor's 1-sigma scale (8.2 / 6.8 mrad: the rate of S relative to O is the only mismatch); the
+  reference transfer takes 630 / 660 s;
 - ECSS requirements in drag-free normal mode (bounds are proposals in ``studies/data/goce.json``):
   attitude APE and RPE (60 s windows, 99.7 %), attitude-error ASD on 5-100 mHz, residual
   non-gravitational acceleration ASD below 0.025 um/s^2/sqrt(Hz) on 5-100 mHz;
@@ -112,7 +140,9 @@ class Config:
         Initial rate ``omega_BO_B`` after separation [deg/s] (despun in coarse pointing).
     epoch_jd : float
         Julian date of the run: the Sun declination (:func:`emcraft.symbolic.sun.sun_position`); the orbit
-        is dawn-dusk (ascending node at 18 h local time).
+        is dawn-dusk (ascending node at 18 h local time). Default 2009-11-01 0h (GOCE science phase,
+        proposal): the Sun is 82 deg from the orbit plane, no eclipse (eclipses need less than 74 deg at
+        255 km: within ~2 weeks of the December solstice for this geometry).
     t_request_fine2, t_request_prep, t_request_normal : float
         Times of the mode requests [s] (fine 1 is entered automatically).
     t_early_request : float
@@ -248,7 +278,8 @@ def magnetic_environment(
     ``q_in_0..3`` (of B relative to O); outputs ``tau_mag_B_x..z`` (actuator torque ``m x b + tau_thr``)
     [N m], ``tau_env_B_x..z`` [N m], the field ``B_B_x..z`` [T], and the unit directions of the Sun
     ``s_B_x..z`` (``sun_N``, shape ``(3,)``, default that of :func:`sun_direction` at the default epoch)
-    and of the nadir ``nadir_B_x..z`` (seen by the coarse Earth/Sun sensor) [-]. The orbit is
+    and of the nadir ``nadir_B_x..z`` (seen by the coarse Earth/Sun sensor) [-], and ``sun_visible``
+    (0 in the Earth's cylindrical shadow, else 1). The orbit is
     circular (radius ``a``, inclination ``inc``, node at 0, argument of latitude ``n t``); the Earth
     turns at ``OMEGA_EARTH`` from ``theta = 0`` at ``t = 0``. Canuto et al. (2018), Ch 4.6 and 9.7.
     """
@@ -259,21 +290,27 @@ def magnetic_environment(
     u_arg = n * t
     r_N = a * ca.vertcat(ca.cos(u_arg), ca.sin(u_arg) * np.cos(inc), ca.sin(u_arg) * np.sin(inc))
     v_N = a * n * ca.vertcat(-ca.sin(u_arg), ca.cos(u_arg) * np.cos(inc), ca.cos(u_arg) * np.sin(inc))
+    from ..symbolic.attitude import dcm_from_quat
+    from ..symbolic.constants import R_EARTH
+
     D_EN = dcm_EN(OMEGA_EARTH * t)
     B_N = ca.mtimes(D_EN.T, dipole_field(ca.mtimes(D_EN, r_N), ca.DM(igrf_dipole(2020.0))))
-    from ..symbolic.attitude import dcm_from_quat
 
     D_BN = ca.mtimes(dcm_from_quat(q), dcm_ON_from_rv(r_N, v_N))
     B_B = ca.mtimes(D_BN, B_N)
     s_N = sun_direction(Config.epoch_jd) if sun_N is None else np.asarray(sun_N, dtype=float).reshape(3)
     s_B = ca.mtimes(D_BN, ca.DM(s_N / np.linalg.norm(s_N)))
     nadir_B = ca.mtimes(D_BN, -r_N / a)
+    # cylindrical shadow of the Earth (Sun at infinity): no Sun for the coarse sensor in eclipse
+    s_dir = ca.DM(s_N / np.linalg.norm(s_N))
+    along = ca.dot(r_N, s_dir)
+    sun_visible = ca.if_else(ca.logic_and(along < 0, ca.norm_2(r_N - along * s_dir) < R_EARTH), 0, 1)
     tau_mag = magnetic_torque(m, B_B) + tau_thr
     theta = 2 * ca.sign(q[0]) * q[1:4]
     tau_env = ca.DM(tau_env) + ca.DM(tau_env_orb) * ca.sin(n * t + 0.4) - k_aero * ca.vertcat(0, theta[1], theta[2])
-    y = ca.vertcat(tau_mag, tau_env, B_B, s_B, nadir_B)
+    y = ca.vertcat(tau_mag, tau_env, B_B, s_B, nadir_B, sun_visible)
     outs = [f"tau_mag_B_{c}" for c in "xyz"] + [f"tau_env_B_{c}" for c in "xyz"] + [f"B_B_{c}" for c in "xyz"]
-    outs += [f"s_B_{c}" for c in "xyz"] + [f"nadir_B_{c}" for c in "xyz"]
+    outs += [f"s_B_{c}" for c in "xyz"] + [f"nadir_B_{c}" for c in "xyz"] + ["sun_visible"]
     return Model.build(name, t=t, x=ca.SX(0, 1), u=ca.vertcat(m, tau_thr, q), rhs=ca.SX(0, 1), y=y, outputs=outs)
 
 
@@ -301,8 +338,9 @@ def sensors(cfg: Config) -> list[Sensor]:
     """Star tracker, coarse Earth/Sun sensor, magnetometer, accelerometer, star-tracker validity.
 
     The coarse Earth/Sun sensor (GOCE's CESS) measures the unit Sun and nadir directions in B with white
-    noise of ``sigma_coarse_deg`` on each component (``s_B_x..z_meas``, ``nadir_B_x..z_meas``); the
-    onboard step normalises them and builds the attitude by TRIAD.
+    noise of ``sigma_coarse_deg`` on each component (``s_B_x..z_meas``, ``nadir_B_x..z_meas``) and
+    whether it sees the Sun (``sun_visible_meas``, 0 in eclipse); the onboard step normalises the
+    directions and builds the attitude by TRIAD, and coasts on its prediction without the Sun.
 
     Canuto et al. (2018), Ch 12.
     """
@@ -319,6 +357,7 @@ def sensors(cfg: Config) -> list[Sensor]:
     return [
         Sensor(st_m, cfg.T, wiring={f"st_q_BN_{k}": f"q_BO_{k}" for k in range(4)}),
         white_noise_sensor("cess", cess_in, cfg.sigma_coarse_deg * DEG, cfg.T),
+        white_noise_sensor("cess_sun_presence", ["sun_visible"], 0.0, cfg.T),
         white_noise_sensor("magnetometer", [f"B_B_{c}" for c in "xyz"], cfg.sigma_mag, cfg.T),
         Sensor(acc_m, cfg.T, wiring={"y_true_x": "a_ng", "y_true_y": "zero_y", "y_true_z": "zero_z"}),
         Sensor(val_m, cfg.T),
@@ -488,7 +527,7 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     Controller
         ``goce_obc``: measurements ``q_st_0..3`` (star tracker ``q_BO``), ``s_B_x..z_meas``,
         ``nadir_B_x..z_meas`` (coarse Earth/Sun sensor, B axes), ``B_B_x..z_meas`` [T], ``v_meas`` [m/s],
-        ``st_valid``; reference ``mode_request``; commands ``m_cmd_x..z`` [A m^2], ``tau_cmd_x..z``
+        ``st_valid``, ``sun_visible_meas``; reference ``mode_request``; commands ``m_cmd_x..z`` [A m^2], ``tau_cmd_x..z``
         [N m], ``F_cmd`` [N]. Canuto et al. (2018), Ch 12.
     """
     from ..symbolic.determination import triad
@@ -515,6 +554,7 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     b = symbols("B_B_x_meas B_B_y_meas B_B_z_meas")
     v_meas = symbols("v_meas")
     st_valid = symbols("st_valid")
+    sun_ok = symbols("sun_visible_meas")
     req = symbols("mode_request")
     flags = mode_flags(mode[0], len(MODES))
     q_ref = ca.DM([1.0, 0.0, 0.0, 0.0])
@@ -538,8 +578,10 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     # an inertia-weighted PD on its prediction, no disturbance rejection (passive at any attitude)
     qp = coarse_predictor(cfg)
     tau_prev_v = ca.vertcat(*[tau_prev[k] for k in range(3)])
-    qh_n, wh_n, dh_n, e_q = qp.step(q_hat, w_hat, d_hat, tau_prev_v, q_BS)
-    q_BS_c = ca.if_else(ca.dot(q_BS, q_hat) < 0, -q_BS, q_BS)
+    # without the Sun (eclipse) the measurement is the prediction itself: zero model error, coasting
+    q_BS_m = ca.if_else(sun_ok[0] > 0.5, q_BS, q_hat)
+    qh_n, wh_n, dh_n, e_q = qp.step(q_hat, w_hat, d_hat, tau_prev_v, q_BS_m)
+    q_BS_c = ca.if_else(ca.dot(q_BS_m, q_hat) < 0, -q_BS_m, q_BS_m)
     qh_n = in_despin * q_BS_c + (1 - in_despin) * qh_n
     wh_n, dh_n = (1 - in_despin) * wh_n, (1 - in_despin) * dh_n
     th_cs = small_angle_error(qh_n, q_ref)
@@ -624,14 +666,27 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
                         t_calm_next, r_off_next, qh_n, wh_n, dh_n, zdf_next)  # fmt: skip
     u = ca.vertcat(m_cmd, tau_cmd, F_cmd)
     out = ca.vertcat(mode[0], xall, ca.vertcat(*e_m_all), tau_des, tau_ach, use_st * (1 - valid), F_sat, df_em, rate_norm, att_err,
-                     in_despin, w_field, ref_offset, th_cs)  # fmt: skip
+                     in_despin, w_field, ref_offset, th_cs, 1 - sun_ok[0])  # fmt: skip
     diag = (["mode_now"] + [f"{n}_next" for n in names_of(xh)] + [f"e_m_{c}" for c in "xyz"]
             + [f"tau_des_{c}" for c in "xyz"] + [f"tau_ach_{c}" for c in "xyz"]
             + ["st_coasting", "thrust_saturated", "df_em", "rate_norm_hat", "att_err_hat", "despinning",
-               "field_rate", "ref_offset"] + [f"theta_BS_meas_{c}" for c in "xyz"])  # fmt: skip
-    z0 = np.r_[0.0, 0.0, 0.0, np.zeros(9), np.zeros(3), np.zeros(6), 0.0, 0.0, np.zeros(3), [1.0, 0, 0, 0], np.zeros(6), df_ctrl.z0]
+               "field_rate", "ref_offset"] + [f"theta_BS_hat_{c}" for c in "xyz"] + ["sun_coasting"])  # fmt: skip
+    z0 = np.r_[
+        0.0,
+        0.0,
+        0.0,
+        np.zeros(9),
+        np.zeros(3),
+        np.zeros(6),
+        0.0,
+        0.0,
+        np.zeros(3),
+        [1.0, 0, 0, 0],
+        np.zeros(6),
+        df_ctrl.z0,
+    ]
     return Controller.build(
-        "goce_obc", t=t, z=z, y_meas=ca.vertcat(q_st, s_m, n_m, b, v_meas, st_valid), ref=req, z_next=z_next, u=u,
+        "goce_obc", t=t, z=z, y_meas=ca.vertcat(q_st, s_m, n_m, b, v_meas, st_valid, sun_ok), ref=req, z_next=z_next, u=u,
         out=out, T=T, z0=z0, commands=["m_cmd_x", "m_cmd_y", "m_cmd_z", "tau_cmd_x", "tau_cmd_y", "tau_cmd_z", "F_cmd"], diagnostics=diag,
     )  # fmt: skip
 
@@ -907,8 +962,10 @@ def run(cfg: Config) -> StudyResult:
     vg = run_harness(ex, rows[:2000], valgrind=True)
     res.add("valgrind_clean", float(vg.shape[0] == 2000), "bool")
     res.data.update(sens=[ineq_df["sensitivity"]] + [q["sensitivity"] for q in ineq_att])
+    w_norm = np.linalg.norm(np.column_stack([ds["y"].sel(y_channel=f"omega_BO_B_{c}").values for c in "xyz"]), axis=1)
+    sun_err = np.arccos(np.clip(-ds["y"].sel(y_channel="s_B_y").values, -1.0, 1.0))
     res.data.update(t=t, mode=mode, err=err, a_ng=a_ng, F=F, m=m_app, req=req, sel=sel, c_dir=c_dir, export=ex,
-                    entered=entered)  # fmt: skip
+                    entered=entered, w_norm=w_norm, sun_err=sun_err, t_despun=m["t_despun"])  # fmt: skip
     return res
 
 
@@ -928,6 +985,7 @@ def _units(ctrl: Controller) -> dict:
     u = {f"q_st_{k}": "-" for k in range(4)}
     u |= {f"s_B_{c}_meas": "-" for c in "xyz"} | {f"nadir_B_{c}_meas": "-" for c in "xyz"}
     u |= {f"B_B_{c}_meas": "T" for c in "xyz"} | {"v_meas": "m/s", "st_valid": "-", "mode_request": "-"}
+    u |= {"sun_visible_meas": "-"}
     u |= {f"m_cmd_{c}": "A m^2" for c in "xyz"} | {f"tau_cmd_{c}": "N m" for c in "xyz"} | {"F_cmd": "N"}
     return u
 
@@ -936,6 +994,7 @@ def _notes() -> dict:
     n = {f"q_st_{k}": "star tracker q_BO (B relative to the orbital frame O)" for k in range(4)}
     n |= {f"s_B_{c}_meas": "coarse Earth/Sun sensor: Sun direction, body axes" for c in "xyz"}
     n |= {f"nadir_B_{c}_meas": "coarse Earth/Sun sensor: nadir direction, body axes" for c in "xyz"}
+    n |= {"sun_visible_meas": "coarse Earth/Sun sensor sees the Sun (1) or not (0, eclipse)"}
     n |= {f"B_B_{c}_meas": "magnetometer, body axes" for c in "xyz"}
     n |= {"v_meas": "accumulated along-track velocity increments", "mode_request": "requested mode index or -1"}
     n |= {f"m_cmd_{c}": "torquer dipole, body axes" for c in "xyz"} | {"F_cmd": "ion thrust along +x_B"}
@@ -969,11 +1028,21 @@ def check(result: StudyResult) -> list:
         claim("attitude error during the dropout", result["ape_during_dropout"], "<=", requirements()["ape"], "rad"),
         holds("despin completed in coarse pointing (B-dot, torquers only)", np.isfinite(result["t_despun"])),
         claim("body rate at the end of the despin", result["rate_at_despin_end"], "<=", 0.3 * DEG, "rad/s"),
-        claim("solar wings' normal from the Sun, last 5 min of coarse pointing", result["sun_error_max"], "<=",
-              8 * DEG, "rad"),  # fmt: skip
+        claim(
+            "solar wings' normal from the Sun, last 5 min of coarse pointing",
+            result["sun_error_max"],
+            "<=",
+            8 * DEG,
+            "rad",
+        ),  # fmt: skip
         claim("cold-gas torque commanded in coarse pointing", result["coarse_thruster_torque_max"], "<=", 0.0, "N m"),
-        claim("model error in the 60 s after coarse -> fine 1 (bumpless reference transfer)",
-              result["fine1_model_error_max"], "<=", 0.01, "rad"),  # fmt: skip
+        claim(
+            "model error in the 60 s after coarse -> fine 1 (bumpless reference transfer)",
+            result["fine1_model_error_max"],
+            "<=",
+            0.01,
+            "rad",
+        ),  # fmt: skip
         claim("generated C vs CasADi step over the whole run", result["c_vs_casadi_rel"], "<=", 1e-12, "-"),
         holds("valgrind clean on 2000 steps", result["valgrind_clean"] == 1),
     ]
@@ -1036,7 +1105,7 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
 
     d = result.data
     out_dir = Path(out_dir)
-    fig, axes = plt.subplots(2, 2, figsize=(13, 8))
+    fig, axes = plt.subplots(3, 2, figsize=(13, 11))
     tm = d["t"] / 60
     ax = axes[0, 0]
     ax.plot(tm, d["mode"] + 1, drawstyle="steps-post")
@@ -1053,6 +1122,26 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     ax2.set_ylabel("dipoles [A m^2]")
     ax.set_xlabel("time [min]")
     ax.set_ylabel("thrust [mN]")
+    ax.grid(True, alpha=0.3)
+    ax = axes[2, 0]
+    ax.semilogy(tm, np.rad2deg(d["w_norm"]) + 1e-9, lw=0.7)
+    ax.axvline(d["t_despun"] / 60, color="k", ls=":", lw=0.8, label="despin ends")
+    ax.axhline(0.3, color="r", ls="--", lw=0.8, label="0.3 deg/s")
+    ax.set_xlabel("time [min]")
+    ax.set_ylabel("|omega_BO| [deg/s]")
+    ax.set_title("coarse pointing: B-dot despin (torquers only)")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    ax = axes[2, 1]
+    ax.plot(tm, np.rad2deg(d["sun_err"]), lw=0.7)
+    t_f1 = d["entered"]["fine1"] / 60
+    ax.axvline(t_f1, color="k", ls=":", lw=0.8, label="fine pointing 1")
+    ax.axhline(8.0, color="r", ls="--", lw=0.8, label="8 deg")
+    ax.set_ylim(0, 60)
+    ax.set_xlabel("time [min]")
+    ax.set_ylabel("wings' normal from the Sun [deg]")
+    ax.set_title("Sun-nadir pointing, then transfer to the orbital frame")
+    ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.suptitle("GOCE-like mission (magnetic torquers + cold-gas thrusters + ion thrusters)")
     fig.tight_layout()

@@ -15,39 +15,47 @@ parametric harmonics, an analytic orbit for the field). Here one continuous CasA
 - free-molecular drag and torque on the 18-panel GOCE-like model in the co-rotating exponential
   atmosphere (ellipsoidal height) times ``1 + delta``, ``delta`` a first-order Gauss-Markov relative density
   fluctuation (a state driven by process noise: 5 % rms, corner 0.05 mHz, as ``ch04-goce-aero-disturbance``);
-- SRP on the same panels with the conical shadow (Sun at a fixed epoch, 2009-11-01; node at 0 so the
-  orbit has eclipses); gravity-gradient torque for any attitude; the magnetic torque ``m x B`` in the
-  IGRF-2020 tilted dipole rotating with the Earth;
+- SRP on the same panels with the conical shadow (Sun at a fixed epoch, 2009-11-01, the ``goce`` epoch;
+  the node is placed for a dawn-dusk orbit, ascending node at 18 h local time, as GOCE flew: the Sun is
+  82 deg from the orbit plane and the orbit has no eclipse at this date); gravity-gradient torque for any
+  attitude; the magnetic torque ``m x B`` in the IGRF-2020 tilted dipole rotating with the Earth;
 - the ion thruster along ``+x_B`` (first-order lag 50 ms, slew 2.5 mN/s, as ``goce``).
 
 Outputs for ``goce.sensors``: ``q_BO = quat_error(q_BN, q_ON(r, v))`` (the orbital frame from the
-integrated state), ``B_B``, ``a_ng = (F_ion + F_aero_x + F_srp_x) / m`` (along ``x_B``), ``zero_y, zero_z``,
+integrated state), ``B_B``, the coarse Earth/Sun sensor's ``s_B``, ``nadir_B`` and ``sun_visible``,
+``a_ng = (F_ion + F_aero_x + F_srp_x) / m`` (along ``x_B``), ``zero_y, zero_z``,
 ``F_thr`` and ``drag_acc``, with the other names of the ``goce`` truth (``omega_BO_B``, ``tau_mag_B``,
 ``tau_env_B``, ``v_ng``) and environment diagnostics.
 
-Initial state: the 255 km, 96.7 deg circular orbit (Keplerian elements, node and latitude argument 0),
-attitude ``q_BO`` = the ``goce`` initial error (2 deg about (1,1,1)/sqrt 3) with the ``goce`` initial rates
-relative to O.
+Initial state: the 255 km, 96.7 deg circular orbit (Keplerian elements, dawn-dusk node, latitude argument
+0), the ``goce`` scenario after separation and despin (:func:`acquired_mission`): ``q_BO`` 2 deg about
+(1,1,1)/sqrt 3, rates ~1 mdeg/s relative to O. The despin from separation rates is ``goce``'s; here
+coarse pointing checks the despin (ends at 315 s) and acquires the Sun-nadir frame with the torquers
+against the panel aerodynamics (no linear weathervane stiffness in this panel model: the gravity-gradient
+pitch instability is left to the magnetic PD), which takes ~3200 s.
 
-Claims (quick: the ``goce`` quick timing, 20 min in drag-free normal; full: 90 min in drag-free normal;
+Claims (quick: 20 min in drag-free normal; full: 90 min in drag-free normal; mode requests at 4500,
+4800, 5000 s;
 requirements and checks by ``goce.mission_metrics``, the same bounds as ``goce``). The ``goce`` gains are
 flown unchanged: no re-tuning was needed against this truth.
 
-- the mode sequence coarse -> fine 1 -> fine 2 -> DF prep -> DF normal is completed (entries at 600, 1500,
-  1800, 2000 s in quick mode) and the early drag-free request refused; the coasting flag is raised
-  exactly during the 30 s star-tracker dropout;
-- in drag-free normal mode (quick, seed 12): APE 0.029 mrad (bound 0.5, margin 94 %), RPE 60 s
-  0.0064 mrad (bound 0.05, margin 87 %), attitude-error ASD 0.53 of the 100 urad/sqrt(Hz) mask on
-  5-100 mHz (margin 47 %); full run: APE 0.025 mrad, RPE 0.0059 mrad, ASD ratio 0.42;
-- residual along-track acceleration ASD on 5-100 mHz: 0.40 of 0.025 um/s^2/sqrt(Hz) (1.0e-8
-  m/s^2/sqrt(Hz) at worst, 88.6 mHz; margin 60 %) in quick mode, 0.27 in the full run; quick seeds 1-3:
-  0.48, 0.36, 0.38 (APE 0.019-0.026 mrad, attitude ASD ratio 0.45-0.66);
-- ion thrust 3.6-6.4 mN in quick mode (2.7-6.4 mN full, following the panel drag 2.7-6.4 mN), always
-  within 1-20 mN; dipoles up to 337 A m^2 (coarse pointing), within 400 A m^2;
-- the truth is exercised: the panel drag varies by a factor 2.4 (claim: more than 20 %) along the orbit
-  (ellipsoidal height 248-270 km, attitude, density fluctuation), the run crosses an eclipse (sunlit 61 %
-  of the quick run); largest torques: gravity gradient 0.22 mN m, aerodynamic 0.11 mN m, SRP 0.03 mN m;
-  SRP force up to 19 uN.
+- the mode sequence coarse -> fine 1 -> fine 2 -> DF prep -> DF normal is completed (fine 1 at 3204 s,
+  then the requests) and the early drag-free request refused; the coasting flag is raised exactly during
+  the 30 s star-tracker dropout;
+- coarse pointing with the torquers only (no cold-gas torque commanded): over its last 5 min the solar
+  wings' normal is within 8 deg of the Sun (6.9 deg);
+- in drag-free normal mode (quick, seed 12): APE 0.018 mrad (bound 0.5), RPE 60 s 0.005 mrad (bound
+  0.05), attitude-error ASD 0.35 of the 100 urad/sqrt(Hz) mask on 5-100 mHz; full run: APE 0.027 mrad,
+  RPE 0.006 mrad, ASD ratio 0.43;
+- residual along-track acceleration ASD on 5-100 mHz: 0.36 of 0.025 um/s^2/sqrt(Hz) in quick mode, 0.29
+  in the full run;
+- ion thrust 3.7-5.6 mN in quick mode (2.5-6.3 mN full, following the panel drag), always within 1-20 mN;
+  dipoles up to 400 A m^2 (saturated in coarse pointing), within the limit;
+- the truth is exercised: the panel drag varies by a factor 3 (claim: more than 20 %) along the run
+  (ellipsoidal height 248-270 km, attitude, density fluctuation); largest torques: gravity gradient
+  1.3 mN m, aerodynamic 0.44 mN m (coarse pointing), SRP 0.015 mN m; SRP force up to 5 uN. No eclipse at
+  this epoch for the dawn-dusk orbit (sunlit fraction 1; the conical shadow is tested in
+  ``tests/symbolic``); before the coarse Sun pointing the node was at 0 and the quick run 39 % in shadow.
 
 Orbit reference (``Config.orbit_reference``). ``"true"`` (default, all claims above): the star tracker
 reads ``q_BO`` relative to the orbital frame of the integrated orbit, i.e. the onboard orbital frame is the
@@ -69,11 +77,10 @@ held up to 0.9 s and read as current, ``gnss_use_age=False``) the predicted fram
 frame by ``n * 0.45 s = 0.53 mrad`` in pitch on average and the APE is 0.54 mrad, over the 0.5 mrad bound
 (quick, seed 12). The quick ``"gnss"`` variant is flown by every quick and full run
 (``Config.compare_gnss``; metrics and claims prefixed ``gnss_``) and the ``goce`` requirements hold against
-the TRUE orbital frame (quick, seed 12): APE 0.018 mrad (margin 96 %), RPE 60 s 0.0044 mrad (margin 91 %),
-attitude ASD ratio 0.35 (margin 65 %), residual acceleration ASD ratio 0.52 (margin 48 %), mode sequence
-completed, early request refused, coasting flag exactly in the dropout, thrust 3.1-5.6 mN, dipoles up to 337
-A m^2, a correction on 10 % of the control steps and the held fix at most 0.9 s old; quick seeds 1-3: APE
-0.020-0.026 mrad, RPE 0.0063-0.0070 mrad, attitude ASD ratio 0.51-0.55, acceleration ASD ratio 0.37-0.50.
+the TRUE orbital frame (quick, seed 12): APE 0.017 mrad, RPE 60 s 0.0078 mrad, attitude ASD ratio 0.55,
+residual acceleration ASD ratio 0.28, mode sequence completed, early request refused, coasting flag exactly
+in the dropout, a correction on 10 % of the control steps and the held fix at most 0.9 s old (values of
+the acquired scenario above; with the earlier 2000 s scenario, quick seeds 1-3: APE 0.020-0.026 mrad).
 The predicted orbital frame is off the true one by 1.6 urad RMS (x 0.42, y 0.97, z 1.23 urad) and 3.9 urad at
 worst in drag-free normal (claim: at most 10 urad, 2 % of the APE bound; seeds 1-3: 1.4-1.6 urad RMS,
 3.9-4.4 urad at worst); the onboard ``q_BO_meas`` is off the true ``q_BO`` by 74 urad RMS, the star-tracker
@@ -144,6 +151,16 @@ CLAIM = (
 INPUTS = ("m_B_x", "m_B_y", "m_B_z", "tau_thr_B_x", "tau_thr_B_y", "tau_thr_B_z", "F_act")
 
 
+def acquired_mission(mission: goce.Config) -> goce.Config:
+    """The ``goce`` scenario (normal-mode duration kept) started after separation and despin: 2 deg from
+    the orbital frame at ~1 mdeg/s. Coarse pointing still checks the despin and acquires the Sun-nadir
+    frame with the torquers; the mode requests come at 4500 (fine 2), 4800 (DF prep), 5000 s (DF normal).
+    Canuto et al. (2018), Ch 12.
+    """
+    return replace(mission, initial_error_deg=2.0, initial_rate_deg_s=(1.15e-3, -5.7e-4, 5.7e-4),
+                   t_request_fine2=4500.0, t_request_prep=4800.0, t_request_normal=5000.0)  # fmt: skip
+
+
 @dataclass(frozen=True)
 class Config:
     """Scenario: the ``goce`` mission timing and controller, and the truth environment.
@@ -154,10 +171,12 @@ class Config:
         Controller, sensors, mode-request timing (``goce.Config.quick()`` in quick mode).
     degree : int
         Zonal gravity degree of the orbit (6: J2..J6).
-    raan_deg : float
-        Right ascension of the ascending node [deg] (0: eclipses at the epoch below).
+    raan_deg : float or None
+        Right ascension of the ascending node [deg]; ``None`` (default): dawn-dusk, the Sun's right
+        ascension at the epoch + 90 deg (ascending node at 18 h local time, as ``goce``).
     epoch_jd : float
-        Julian date of the (fixed) Sun position (2009-11-01 0h, GOCE science phase; proposal).
+        Julian date of the (fixed) Sun position (default ``goce.Config.epoch_jd``, 2009-11-01 0h, GOCE
+        science phase; proposal).
     rho_sigma_rel, rho_corner_Hz : float
         Relative rms and corner frequency of the Gauss-Markov density fluctuation (proposal, as
         ``ch04-goce-aero-disturbance``).
@@ -186,10 +205,10 @@ class Config:
         ``gnss_`` metrics and claims.
     """
 
-    mission: goce.Config = field(default_factory=goce.Config)
+    mission: goce.Config = field(default_factory=lambda: acquired_mission(goce.Config()))
     degree: int = 6
-    raan_deg: float = 0.0
-    epoch_jd: float = 2455136.5
+    raan_deg: float | None = None
+    epoch_jd: float = goce.Config.epoch_jd
     rho_sigma_rel: float = 0.05
     rho_corner_Hz: float = 5e-5
     tau_thr: float = 0.05
@@ -214,7 +233,18 @@ class Config:
     @classmethod
     def quick(cls) -> Config:
         """The ``goce`` quick timing (20 min in drag-free normal)."""
-        return cls(mission=goce.Config.quick())
+        return cls(mission=acquired_mission(goce.Config.quick()))
+
+
+def raan(cfg: Config) -> float:
+    """Right ascension of the ascending node [rad]: ``raan_deg``, or dawn-dusk for the epoch's Sun.
+
+    Canuto et al. (2018), Ch 3.6 (sun-synchronous dawn-dusk orbits).
+    """
+    if cfg.raan_deg is not None:
+        return float(cfg.raan_deg) * DEG
+    r_sun = np.asarray(sun_position(cfg.epoch_jd), dtype=float).reshape(3)
+    return float(np.arctan2(r_sun[1], r_sun[0]) + np.pi / 2)
 
 
 def initial_orbit(cfg: Config) -> tuple[np.ndarray, np.ndarray]:
@@ -223,7 +253,7 @@ def initial_orbit(cfg: Config) -> tuple[np.ndarray, np.ndarray]:
     Canuto et al. (2018), Ch 3 and Ch 12.
     """
     a = R_EARTH + goce_fig("mean_altitude_km") * 1e3
-    r, v = rv_from_elements(a, 0.0, goce_fig("inclination_deg") * DEG, cfg.raan_deg * DEG, 0.0, 0.0)
+    r, v = rv_from_elements(a, 0.0, goce_fig("inclination_deg") * DEG, raan(cfg), 0.0, 0.0)
     return np.asarray(r, dtype=float).reshape(3), np.asarray(v, dtype=float).reshape(3)
 
 
@@ -247,7 +277,9 @@ def truth(cfg: Config) -> Model:
         (``-F_aero_x / m``), ``zero_y, zero_z``; and ``rho`` [kg/m^3], ``alt`` [m],
         ``srp_x`` [N], ``shadow`` [-] (radiation pressure / sunlit pressure), ``tau_aero_B_x..z``,
         ``tau_gg_B_x..z``, ``tau_srp_B_x..z`` [N m], ``q_BN_true_0..3``, ``r_true_N_x..z`` [m], ``v_true_N_x..z``
-        [m/s] (the inertial attitude and the orbit, for the star tracker and GNSS of the ``"gnss"`` variant). Canuto et al. (2018), Ch 3, 4, 7, 12.
+        [m/s] (the inertial attitude and the orbit, for the star tracker and GNSS of the ``"gnss"`` variant),
+        ``s_B_x..z``, ``nadir_B_x..z`` [-] and ``sun_visible`` (Sun and nadir unit directions in B and Sun
+        presence, for the coarse Earth/Sun sensor). Canuto et al. (2018), Ch 3, 4, 7, 12.
     """
     mass = goce_fig("mass_launch")
     J = goce_inertia("launch")
@@ -294,11 +326,15 @@ def truth(cfg: Config) -> Model:
     w_BO = w - ca.mtimes(dcm_from_quat(q_BO), omega_ON_O(r, v, xdot_orb[3:6]))
     y = ca.vertcat(q_BO, w_BO, tau_act, tau_env, B_B, v_ng, a_ng, F, -f_aero[0] / mass, 0, 0)
     y = ca.vertcat(y, rho, h, f_srp[0], p_srp / p_lit, tau_aero, tau_gg, tau_srp, q, r, v)
+    # coarse Earth/Sun sensor directions and Sun presence (lit more than half of the disc)
+    s_B = ca.mtimes(dcm_BN, (r_sun - r) / ca.norm_2(r_sun - r))
+    y = ca.vertcat(y, s_B, ca.mtimes(dcm_BN, -r / ca.norm_2(r)), ca.if_else(p_srp / p_lit > 0.5, 1, 0))
     outs = [f"q_BO_{k}" for k in range(4)] + [f"omega_BO_B_{c}" for c in "xyz"]
     outs += [f"tau_mag_B_{c}" for c in "xyz"] + [f"tau_env_B_{c}" for c in "xyz"] + [f"B_B_{c}" for c in "xyz"]
     outs += ["v_ng", "a_ng", "F_thr", "drag_acc", "zero_y", "zero_z", "rho", "alt", "srp_x", "shadow"]
     outs += [f"tau_{s}_B_{c}" for s in ("aero", "gg", "srp") for c in "xyz"]
     outs += [f"q_BN_true_{k}" for k in range(4)] + [f"r_true_N_{c}" for c in "xyz"] + [f"v_true_N_{c}" for c in "xyz"]
+    outs += [f"s_B_{c}" for c in "xyz"] + [f"nadir_B_{c}" for c in "xyz"] + ["sun_visible"]
     units = {"F_thr": "N", "a_ng": "m/s^2", "drag_acc": "m/s^2", "rho": "kg/m^3", "alt": "m", "F_act": "N"}
     return Model.build(
         "goce_6dof_truth", t=t, x=ca.vertcat(r, v, q, w, F, delta, v_ng), u=ca.vertcat(m_B, tau_thr, F_act), w=w_rho,
@@ -589,9 +625,14 @@ def _check(result: StudyResult, p: str) -> list:
         claim("dipole within 400 A m^2", result["dipole_max"], "<=", 400.0 * (1 + 1e-9), "A m^2"),
         holds("coasting flag raised exactly during the star-tracker dropout", result["coasting_flag_in_dropout"] == 1),
         claim("panel drag variation (max/min - 1)", result["drag_variation"], ">=", 0.2, "-"),
-        holds(
-            "the run crosses an eclipse (sunlit fraction strictly between 0 and 1)", 0 < result["sunlit_fraction"] < 1
-        ),
+        claim(
+            "solar wings' normal from the Sun, last 5 min of coarse pointing (torquers only)",
+            result["sun_error_max"],
+            "<=",
+            8 * DEG,
+            "rad",
+        ),  # fmt: skip
+        claim("cold-gas torque commanded in coarse pointing", result["coarse_thruster_torque_max"], "<=", 0.0, "N m"),
     ]
 
 
@@ -609,7 +650,7 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     ax2.plot(tm, d["shadow"], color="0.6", lw=0.8, label="sunlit fraction")
     ax2.set_ylabel("sunlit fraction of the solar disc (grey)")
     ax.set_xlabel("time [min]")
-    ax.set_title("mode sequence, eclipse")
+    ax.set_title("mode sequence, Sun presence")
     ax.grid(True, alpha=0.3)
     goce.plot_attitude_errors(axes[0, 1], d["t"], d["err"], d["req"]["ape"])
     goce.plot_acceleration_asd(

@@ -8,15 +8,20 @@ from emcraft.studies.framework import run_study
 
 def test_mode_requests_refused_with_reasons():
     mm = goce.mode_manager()
-    d = mm.request(
-        "coarse", "df_normal", {"rate_norm": 0.0, "att_err": 0.0, "st_valid": 1.0, "df_em": 0.0, "t_in_mode": 0.0}
-    )
+    base = {"rate_norm": 0.0, "att_err": 0.0, "st_valid": 1.0, "df_em": 0.0, "t_in_mode": 0.0}
+    base |= {"despun": 1.0, "ref_offset": 0.0}
+    d = mm.request("coarse", "df_normal", base)
     assert not d.accepted and d.mode == "coarse"
     assert any("only from df_prep" in r for r in d.reasons) and any("t_in_mode" in r for r in d.reasons)
-    tel = {"rate_norm": 1e-5, "att_err": 1e-2, "st_valid": 0.0, "df_em": 0.0, "t_in_mode": 700.0}
+    tel = {**base, "rate_norm": 1e-5, "att_err": 1e-2, "st_valid": 0.0, "t_in_mode": 700.0}
     d = mm.step("coarse", tel)
     assert d.mode == "coarse"  # star tracker invalid: no automatic fine pointing
+    assert mm.step("coarse", {**tel, "st_valid": 1.0, "despun": 0.0}).mode == "coarse"  # still despinning
     assert mm.step("coarse", {**tel, "st_valid": 1.0}).mode == "fine1"
+    # fine 2 only once the reference transfer to the orbital frame is over
+    d = mm.request("fine1", "fine2", {**tel, "st_valid": 1.0, "att_err": 1e-3, "ref_offset": 1e-3})
+    assert not d.accepted and any("ref_offset" in r for r in d.reasons)
+    assert mm.request("fine1", "fine2", {**tel, "st_valid": 1.0, "att_err": 1e-3}).accepted
 
 
 def test_requirements_are_documented_proposals():
@@ -32,6 +37,100 @@ def test_quick_mission(tmp_path):
     m = s["metrics"]
     assert m["c_vs_casadi_rel"]["value"] <= 1e-12
     assert np.isfinite(m["t_enter_df_normal"]["value"])
+    # coarse pointing from separation rates: despin, Sun on the wings, torquers only, bumpless hand-over
+    assert m["initial_rate"]["value"] > 0.5 * np.pi / 180  # rad/s
+    assert 600 < m["t_despun"]["value"] < m["t_enter_fine1"]["value"]
+    assert m["sun_error_max"]["value"] < np.deg2rad(8.0)
+    assert m["coarse_thruster_torque_max"]["value"] == 0.0
+    assert m["fine1_model_error_max"]["value"] < 0.01
+    assert 0 < m["ref_transfer_duration"]["value"] < m["t_enter_fine2"]["value"] - m["t_enter_fine1"]["value"]
     c_dir = tmp_path / "generated_c"
     assert (c_dir / "goce_obc_step_io.h").exists() and (c_dir / "goce_obc_step_harness.c").exists()
     assert "GOCE_OBC_STEP_OUT_U_F_CMD" in (c_dir / "goce_obc_step_io.h").read_text()
+
+
+def _step(ctrl):
+    import casadi as ca
+
+    return lambda t, z, y, r: [
+        np.asarray(v, dtype=float).reshape(-1) for v in ctrl.step(t, ca.DM(z), ca.DM(y), ca.DM(r))
+    ]
+
+
+def _meas(ctrl, **kw):
+    y = np.zeros(len(ctrl.measurements))
+    base = {"q_st_0": 1.0, "s_B_y_meas": -1.0, "nadir_B_z_meas": 1.0, "B_B_x_meas": 2e-5, "B_B_z_meas": -1e-5}
+    base |= {"st_valid": 1.0, "sun_visible_meas": 1.0}
+    for k, v in (base | kw).items():
+        y[ctrl.measurements.index(k)] = v
+    return y
+
+
+def test_despin_is_b_dot_within_the_dipole_limit():
+    """Despinning (mode 1, despun = 0): the dipole opposes the filtered field-direction rate, no cold gas."""
+    cfg = goce.Config.quick()
+    b = goce.build(cfg)
+    ctrl = b["controller"]
+    step = _step(ctrl)
+    z = ctrl.z0.copy()
+    # field turning in body axes at 0.02 rad/s about z: b = B0 (cos wt, -sin wt, 0)
+    w, B0, T = 0.02, 3e-5, cfg.T
+    for k in range(400):
+        t = k * T
+        y = _meas(ctrl, B_B_x_meas=B0 * np.cos(w * t), B_B_y_meas=-B0 * np.sin(w * t), B_B_z_meas=0.0)
+        z, u, out = step(t, z, y, [-1.0])
+    d = dict(zip(ctrl.diagnostics, out))
+    assert d["despinning"] == 1.0 and d["mode_now"] == 0.0
+    bdir = np.array([np.cos(w * t), -np.sin(w * t), 0.0])
+    bdot = w * np.array([-np.sin(w * t), -np.cos(w * t), 0.0])
+    m = u[:3]
+    assert np.max(np.abs(m)) <= cfg.m_max * (1 + 1e-12)
+    # m = -(k/|b|) d(b_hat)/dt: along -bdot (the filters' lag is 2 tau_bdot = 4 s, 0.08 rad of turn)
+    cosang = np.dot(m, -bdot) / (np.linalg.norm(m) * np.linalg.norm(bdot))
+    assert cosang > np.cos(0.1)
+    assert abs(d["field_rate"] - w) < 1e-3  # rad/s
+    assert np.all(u[3:6] == 0.0)  # torquers only
+    # the dipole is orthogonal to the filtered field direction: to the current one within the filter lag
+    assert abs(np.dot(m, bdir)) < np.sin(0.1) * np.linalg.norm(m)
+
+
+def test_eclipse_makes_the_coarse_predictor_coast():
+    """Without the Sun the gyroless predictor runs open-loop (flag raised): the CESS reading is ignored."""
+    cfg = goce.Config.quick()
+    ctrl = goce.build(cfg)["controller"]
+    step = _step(ctrl)
+    z = ctrl.z0.copy()
+    z[ctrl.states.index("despun")] = 1.0
+    i_q = [ctrl.states.index(f"q_BS_hat_{k}") for k in range(4)]
+    y_lit = _meas(ctrl)
+    y_dark = _meas(ctrl, sun_visible_meas=0.0, s_B_x_meas=0.3, s_B_y_meas=0.1, s_B_z_meas=0.9)
+    y_dark2 = _meas(ctrl, sun_visible_meas=0.0, s_B_x_meas=-0.7, s_B_y_meas=0.5, s_B_z_meas=0.2)
+    z_a, _, o_a = step(0.0, z, y_dark, [-1.0])
+    z_b, _, o_b = step(0.0, z, y_dark2, [-1.0])
+    z_c, _, o_c = step(0.0, z, _meas(ctrl, s_B_x_meas=0.3, s_B_y_meas=-0.9), [-1.0])
+    da, dc = dict(zip(ctrl.diagnostics, o_a)), dict(zip(ctrl.diagnostics, o_c))
+    assert da["sun_coasting"] == 1.0 and dc["sun_coasting"] == 0.0
+    np.testing.assert_array_equal(z_a[i_q], z_b[i_q])  # dark readings make no difference
+    assert np.max(np.abs(z_c[i_q] - z_a[i_q])) > 1e-4  # a lit reading corrects the prediction
+    _, _, o_l = step(0.0, z, y_lit, [-1.0])
+    assert dict(zip(ctrl.diagnostics, o_l))["sun_coasting"] == 0.0
+
+
+def test_sun_geometry_is_dawn_dusk_and_the_shadow_is_cylindrical():
+    import casadi as ca
+
+    from emcraft.symbolic.constants import R_EARTH
+
+    cfg = goce.Config()
+    s = goce.sun_direction(cfg.epoch_jd)
+    inc = np.deg2rad(96.7)
+    h = np.array([0.0, -np.sin(inc), np.cos(inc)])  # orbit normal, node at right ascension 0
+    beta = np.degrees(np.arcsin(abs(s @ h)))
+    assert abs(beta - 82.4) < 0.5  # deg, 2009-11-01: no eclipse (needs < 74 deg at 255 km)
+    orb = goce.orbit(cfg)
+    a = R_EARTH + 255e3
+    # Sun in the orbit plane along r(0): lit at t = 0, in the shadow half an orbit later
+    env = goce.magnetic_environment(orb["n"], a, inc, (0, 0, 0), (0, 0, 0), 0.0, sun_N=[1.0, 0.0, 0.0])
+    u = np.r_[np.zeros(6), 1.0, 0.0, 0.0, 0.0]
+    vis = [float(env.h(t, ca.DM(0, 1), u, ca.DM(0, 1), ca.DM(0, 1))[-1]) for t in (0.0, np.pi / orb["n"])]
+    assert vis == [1.0, 0.0]

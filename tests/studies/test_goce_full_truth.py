@@ -130,7 +130,9 @@ def test_gnss_composed_step_is_the_composition():
     z[len(mc.states) : len(mc.states) + 4] = q_hat
     r_m, v_m = r + 3.0 * rng.standard_normal(3), v + 0.1 * rng.standard_normal(3)
     meas = {f"q_st_BN_{k}": q_BN[k] for k in range(4)} | {f"r_meas_N_{c}": r_m[i] for i, c in enumerate("xyz")}
-    meas |= {f"v_meas_N_{c}": v_m[i] for i, c in enumerate("xyz")} | {f"q_cs_{k}": y[f"q_BO_{k}"] for k in range(4)}
+    meas |= {f"v_meas_N_{c}": v_m[i] for i, c in enumerate("xyz")}
+    meas |= {f"s_B_{c}_meas": y[f"s_B_{c}"] for c in "xyz"} | {f"nadir_B_{c}_meas": y[f"nadir_B_{c}"] for c in "xyz"}
+    meas |= {"sun_visible_meas": y["sun_visible"]}
     meas |= {f"B_B_{c}_meas": y[f"B_B_{c}"] for c in "xyz"} | {"v_meas": 0.0, "st_valid": 1.0, "gnss_age": 0.0}
     assert ctrl.measurements[-1] == "gnss_age" and oq.measurements[-1] == "q_ON_fix_age"
     zn, u, out = (np.asarray(a).ravel() for a in ctrl.step(0.0, z, [meas[n] for n in ctrl.measurements], [-1.0]))

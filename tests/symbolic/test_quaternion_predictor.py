@@ -57,3 +57,112 @@ def test_bad_input():
         p.run([1.0, 0.2, 0, 0], np.zeros(3), np.zeros((2, 3)), np.tile([1.0, 0, 0, 0], (2, 1)))
     with pytest.raises(ShapeError, match="omega_meas"):
         p.run([1.0, 0, 0, 0], np.zeros(3), np.zeros((2, 3)), np.tile([1.0, 0, 0, 0], (3, 1)))
+
+
+# ---------------------------------------------------------------------- gyroless (torque-driven) predictor
+def _tumble(J, w0, q0, tau, T, n):
+    """Reference rigid-body attitude under a constant body torque (RK4 at T/20)."""
+    from emcraft.symbolic.attitude import quat_kinematics_matrix
+
+    Jinv = np.linalg.inv(J)
+
+    def f(x):
+        q, w = x[:4], x[4:]
+        qd = 0.5 * np.asarray(quat_kinematics_matrix(q), dtype=float) @ w
+        wd = Jinv @ (tau - np.cross(w, J @ w))
+        return np.r_[qd, wd]
+
+    x = np.r_[q0, w0]
+    out = [x.copy()]
+    h = T / 20
+    for _ in range(n - 1):
+        for _ in range(20):
+            k1 = f(x)
+            k2 = f(x + h / 2 * k1)
+            k3 = f(x + h / 2 * k2)
+            k4 = f(x + h * k3)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            x[:4] /= np.linalg.norm(x[:4])
+        out.append(x.copy())
+    return np.array(out)
+
+
+def test_torque_predictor_tracks_a_tumbling_body_from_a_large_error():
+    import casadi as ca
+
+    from emcraft.symbolic.attitude import quat_from_rotvec, small_angle_error
+    from emcraft.symbolic.quaternion_predictor import TorqueQuaternionPredictor
+
+    J = np.diag([174.0, 2713.0, 2797.0])
+    T = 0.1
+    # per-axis gains of a 3-pole double integrator + disturbance predictor at ~0.03 Hz (poles 0.98)
+    p = 0.98
+    K_theta, K_omega, K_d = 3 * (1 - p), 3 * (1 - p) ** 2 / T, (1 - p) ** 3 / T**2 * np.diag(J)
+    pr = TorqueQuaternionPredictor(np.full(3, K_theta), np.full(3, K_omega), K_d, J, T)
+    tau = np.array([1e-3, -2e-3, 1e-3])
+    truth = _tumble(J, np.deg2rad([1.0, -2.0, 1.5]), np.array([0.5, 0.5, 0.5, 0.5]), tau, T, 3000)
+    q, w, d = ca.SX.sym("q", 4), ca.SX.sym("w", 3), ca.SX.sym("d", 3)
+    tq, qm = ca.SX.sym("tau", 3), ca.SX.sym("qm", 4)
+    qn, wn, dn, em = pr.step(q, w, d, tq, qm)
+    f = ca.Function("f", [q, w, d, tq, qm], [qn, wn, dn, em])
+    qh = np.asarray(quat_from_rotvec(np.deg2rad([20.0, -10.0, 15.0])), dtype=float).reshape(4)
+    qh = np.asarray(ca.DM(qh), dtype=float).reshape(4)
+    from emcraft.symbolic.attitude import quat_compose
+
+    qh = np.asarray(quat_compose(qh, truth[0, :4]), dtype=float).reshape(4)
+    wh, dh = np.zeros(3), np.zeros(3)
+    err = []
+    for k in range(truth.shape[0]):
+        # measurement of either sign: the predictor must not care
+        qmk = truth[k, :4] * (-1 if k % 2 else 1)
+        err.append(np.linalg.norm(np.asarray(small_angle_error(truth[k, :4], qh), dtype=float)))
+        qh, wh, dh, _ = (np.asarray(v, dtype=float).reshape(-1) for v in f(qh, wh, dh, tau, qmk))
+    err = np.array(err)
+    assert err[0] > 0.4  # ~27 deg initial error
+    # converged on a body tumbling at 2.7 deg/s (gyroscopic term in the model); the residual is the
+    # one-step (Euler) discretisation of the embedded model against the continuous truth
+    assert np.max(err[-500:]) < 3e-5  # rad
+    # after the loop omega_hat is the prediction for t_n (one step past the data): the one-step model's
+    # rate is the mean over [t_n, t_n+1)
+    nxt = _tumble(J, truth[-1, 4:], truth[-1, :4], tau, T, 3)
+    w_mean = 0.5 * (nxt[1, 4:] + nxt[2, 4:])
+    assert np.linalg.norm(wh - w_mean) < 1e-5  # rad/s, at 2.7 deg/s (measured 3.5e-6)
+
+
+def test_torque_predictor_small_error_dynamics_is_the_per_axis_model():
+    """Linearised at the origin with zero rate, the step is A - G L C of each per-axis model."""
+    import casadi as ca
+
+    from emcraft.symbolic.quaternion_predictor import TorqueQuaternionPredictor
+
+    J = np.diag([100.0, 200.0, 300.0])
+    T = 0.5
+    Kt, Kw, Kd = np.array([0.1, 0.2, 0.3]), np.array([0.01, 0.02, 0.03]), np.array([0.5, 0.6, 0.7])
+    pr = TorqueQuaternionPredictor(Kt, Kw, Kd, J, T)
+    th, w, d = ca.SX.sym("th", 3), ca.SX.sym("w", 3), ca.SX.sym("d", 3)
+    q = ca.vertcat(ca.sqrt(1 - ca.sumsqr(th) / 4), th / 2)
+    qn, wn, dn, _ = pr.step(q, w, d, ca.DM.zeros(3), ca.DM([1.0, 0, 0, 0]))
+    x = ca.vertcat(th, w, d)
+    xn = ca.vertcat(2 * qn[1:4], wn, dn)
+    A = np.asarray(ca.Function("j", [x], [ca.jacobian(xn, x)])(np.zeros(9)))
+    for i in range(3):
+        idx = [i, 3 + i, 6 + i]
+        Ai = A[np.ix_(idx, idx)]
+        # e_m = -theta (measurement at the origin): rows theta, omega, d
+        expect = np.array([[1 - Kt[i], T, 0.0], [-Kw[i], 1, T / J[i, i]], [-Kd[i], 0, 1]])
+        np.testing.assert_allclose(Ai, expect, atol=1e-12)
+
+
+def test_torque_predictor_rejects_bad_gains_and_inertia():
+    from emcraft.symbolic.errors import InertiaError, InputError, ShapeError
+    from emcraft.symbolic.quaternion_predictor import TorqueQuaternionPredictor
+
+    J = np.diag([1.0, 2.0, 2.5])
+    with pytest.raises(InputError, match="K_theta"):
+        TorqueQuaternionPredictor(np.full(3, 2.5), np.ones(3), np.ones(3), J, 0.1)
+    with pytest.raises(ShapeError, match="K_omega"):
+        TorqueQuaternionPredictor(np.full(3, 0.1), np.ones(2), np.ones(3), J, 0.1)
+    with pytest.raises(InertiaError):
+        TorqueQuaternionPredictor(np.full(3, 0.1), np.ones(3), np.ones(3), np.diag([1.0, 1.0, 3.0]), 0.1)
+    with pytest.raises(InputError, match="T"):
+        TorqueQuaternionPredictor(np.full(3, 0.1), np.ones(3), np.ones(3), J, 0.0)
