@@ -71,7 +71,7 @@ from ..sim.closed_loop import ClosedLoop, actuator_model
 from ..sim.requirements import ape, requirement_table, rpe
 from ..symbolic.attitude import skew, small_angle_error
 from ..symbolic.controller import Controller
-from ..symbolic.errors import DesignError, InputError
+from ..symbolic.errors import InputError
 from ..symbolic.model import symbols
 from ..symbolic.wheels import magnetic_allocation, magnetorquer_command
 from . import goce
@@ -166,94 +166,28 @@ def _goce_config(cfg: Config) -> goce.Config:
 
 # ---------------------------------------------------------------------- time-varying LQR on the predicted field
 def linear_attitude(cfg: Config, orb: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Small-angle attitude dynamics about the orbital frame: ``d/dt (theta, omega) = A x + B_tau tau``.
+    """Small-angle attitude dynamics about the orbital frame (:func:`emcraft.studies.goce.linear_attitude`).
 
-    Linearised from :func:`emcraft.symbolic.rigid_body.orbital_attitude_model` (GOCE inertia, gravity
-    gradient, orbital-rate coupling) at ``q_BO = 1``, plus the fins' weathervane stiffness on pitch and
-    yaw (the ``goce`` truth). Returns ``A`` (6, 6) [1/s, 1/s^2] and ``B_tau`` (6, 3) [1/(kg m^2)].
-    Canuto et al. (2018), Ch 7.4.
+    Returns ``A`` (6, 6) and ``B_tau`` (6, 3). Canuto et al. (2018), Ch 7.4.
     """
-    from ..symbolic.rigid_body import orbital_attitude_model
-
-    body = orbital_attitude_model(goce_inertia("launch"), orbit_rate=orb["n"])
-    th, w, tau = ca.SX.sym("th", 3), ca.SX.sym("w", 3), ca.SX.sym("tau", 3)
-    q = ca.vertcat(ca.sqrt(1 - ca.sumsqr(th) / 4), th / 2)
-    xd = body.f(0.0, ca.vertcat(q, w), tau, ca.DM.zeros(3), body.p())
-    rhs = ca.vertcat(2 * xd[1:4], xd[4:7])
-    x = ca.vertcat(th, w)
-    f = ca.Function("lin", [x, tau], [ca.jacobian(rhs, x), ca.jacobian(rhs, tau)])
-    A, Bt = (np.asarray(v) for v in f(np.zeros(6), np.zeros(3)))
-    k = goce_value("aero_stiffness_pitch_yaw")
-    A = A + Bt @ np.hstack([np.diag([0.0, -k, -k]), np.zeros((3, 3))])
-    return A, Bt
+    return goce.linear_attitude(orb)
 
 
 def field_orbital(cfg: Config, orb: dict, t: np.ndarray) -> np.ndarray:
-    """Predicted field in the orbital frame [T], shape ``(n, 3)``, at times ``t`` [s]: the ``goce``
-    environment model (IGRF-2020 tilted dipole rotating with the Earth) at the nominal attitude."""
-    from ..symbolic.constants import R_EARTH
+    """Predicted field in the orbital frame [T], ``(n, 3)`` (:func:`emcraft.studies.goce.field_orbital`).
 
-    a = R_EARTH + goce_value("mean_altitude_km") * 1e3
-    env = goce.magnetic_environment(orb["n"], a, goce_value("inclination_deg") * np.pi / 180, cfg.tau_env,
-                                    cfg.tau_env_orb, goce_value("aero_stiffness_pitch_yaw"))  # fmt: skip
-    u = np.r_[np.zeros(6), 1.0, 0.0, 0.0, 0.0]
-    h = env.h.map(t.size)
-    y = np.asarray(h(t.reshape(1, -1), ca.DM(0, 1), u, ca.DM(0, 1), ca.DM(0, 1)))
-    return y[6:9].T
+    Canuto et al. (2018), Ch 4.6.
+    """
+    return goce.field_orbital(orb, t)
 
 
 def lqr_gain_table(cfg: Config, orb: dict, horizon: float):
-    """Time-varying LQR on the predicted field: dipole ``m = -K(t) (theta, omega, d)``.
+    """Time-varying LQR gain table with this study's weights (:func:`emcraft.studies.goce.magnetic_lqr_gains`).
 
-    Discrete model at ``lqr_period`` (ZOH of the small-angle dynamics, :func:`linear_attitude`) with the
-    torque ``m x b_O(t)`` of the predicted field (:func:`field_orbital`), augmented with a constant torque
-    disturbance per axis (the EMC disturbance states, uncontrollable, not weighted). The Riccati
-    difference equation is run backwards from ``horizon`` + one orbit (so that the end effect is gone);
-    cost ``sum theta^2/lqr_theta^2 + |omega|^2/lqr_omega^2 + |m|^2/lqr_dipole^2``. The field is periodic
-    at orbital frequency up to the Earth's rotation, so the gains are a periodic-like schedule uploaded
-    as a time table (Canuto et al. 2018, Ch 12; Ch 13 LQ control).
-
-    Returns
-    -------
-    t_k : numpy.ndarray, (N,)
-        Start times of the gain intervals [s].
-    K : numpy.ndarray, (N, 3, 9)
-        Gains [A m^2 per rad, per rad/s, per N m].
+    Returns ``t_k`` (N,) [s] and ``K`` (N, 3, 9). Canuto et al. (2018), Ch 12 and 13.
     """
-    from scipy.linalg import expm
-
-    A, Bt = linear_attitude(cfg, orb)
-    Td = cfg.lqr_period
-    M = np.zeros((9, 9))
-    M[:6, :6], M[:6, 6:] = A, Bt
-    E = expm(M * Td)
-    Ad, Bd = E[:6, :6], E[:6, 6:]
-    Aa = np.block([[Ad, Bd], [np.zeros((3, 6)), np.eye(3)]])
-    n_k = int(np.ceil((horizon + 2 * np.pi / orb["n"]) / Td))
-    t_k = np.arange(n_k) * Td
-    b = field_orbital(cfg, orb, t_k + Td / 2)
-    Q = (
-        np.diag(
-            list(np.asarray(cfg.lqr_theta, dtype=float) ** -2)
-            + list(np.asarray(cfg.lqr_omega, dtype=float) ** -2)
-            + [0.0] * 3
-        )
-        * Td
-    )
-    R = np.eye(3) * cfg.lqr_dipole**-2 * Td
-    P = Q.copy()
-    K = np.zeros((n_k, 3, 9))
-    for k in range(n_k - 1, -1, -1):
-        S = -np.asarray(skew(b[k]))
-        Ba = np.vstack([Bd @ S, np.zeros((3, 3))])
-        BP = Ba.T @ P
-        Kk = np.linalg.solve(R + BP @ Ba, BP @ Aa)
-        P = Q + Aa.T @ P @ (Aa - Ba @ Kk)
-        P = (P + P.T) / 2
-        K[k] = Kk
-    if not np.all(np.isfinite(K)):
-        raise DesignError("lqr_gain_table: the Riccati recursion went non-finite; raise lqr_dipole or lqr_theta")
-    return t_k, K
+    return goce.magnetic_lqr_gains(orb, horizon, period=cfg.lqr_period, theta=cfg.lqr_theta, omega=cfg.lqr_omega,
+                                   dipole=cfg.lqr_dipole)  # fmt: skip
 
 
 # ---------------------------------------------------------------------- design and controller
@@ -309,17 +243,8 @@ def pointing_controller(cfg: Config, designs: list[dict], allocation: str = "mag
     ref = None
     if allocation == "magnetic" and cfg.design == "lqr":
         ref = symbols([f"K_{i}_{j}" for i in range(3) for j in range(9)])
-        Kt = ca.reshape(ref, 9, 3).T  # row-major table rows
-        xn = ca.vertcat(*x_next)
-        A_lin, _ = linear_attitude(cfg, goce.orbit(_goce_config(cfg)))
-        x6 = ca.vertcat(xn[0::3], xn[1::3])
-        # the per-axis predictors lump stiffness and coupling into d_hat; the LQR model has them in A:
-        # d' = d_hat - J_axis (A_omega x_hat) is the part the LQR model calls disturbance
-        d_eff = xn[2::3] - ca.mtimes(ca.DM(np.diag(np.diag(goce_inertia("launch"))) @ A_lin[3:6]), x6)
-        xv = ca.vertcat(x6, d_eff)  # theta, omega, d per axis
-        m_raw = -ca.mtimes(Kt, xv)
-        s = ca.fmin(1, cfg.m_max / ca.fmax(ca.mmax(ca.fabs(m_raw)), 1e-300))
-        m_cmd = s * m_raw
+        orb = goce.orbit(_goce_config(cfg))
+        m_cmd, m_raw, s = goce.magnetic_lqr_command(ref, ca.vertcat(*x_next), cfg.m_max, orb)
         tau_ach = ca.cross(m_cmd, b)
         tau_des = -ca.mtimes(skew(b), m_raw)
         u, commands = m_cmd, ["m_cmd_x", "m_cmd_y", "m_cmd_z"]

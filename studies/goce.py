@@ -29,9 +29,17 @@ The onboard step (one CasADi Function, exported to C) holds:
   part of the demand orthogonal to the measured field, the cold-gas thrusters (GOCE carries eight) the
   rest. The torque actually commanded is the command the embedded models see. At the coarse -> fine 1
   switch the attitude reference moves from S to the orbital frame without a bump: a reference offset
-  ``r = theta_st - theta_hat`` is set (the predictor sees no step) and brought to zero at 0.2 mrad/s per
-  axis; fine 2 is entered only when ``r = 0``. Magnetic-only fine pointing (GOCE as flown) is
-  ``ch12-magnetic-pointing`` (time-varying LQR, APE 4.7 mrad, no cold gas);
+  ``r = theta_st - theta_hat`` is set (the predictor sees no step) and ramped to zero over one period of
+  the yaw weathervane mode (:func:`reference_transfer_time`, 2160 s: a constant-rate ramp lasting one
+  period of that lightly damped mode leaves it at rest); fine 2 is entered only when ``r = 0``;
+- **two actuator variants** (``Config.actuation``; every run flies both, the second with ``flown_``
+  metrics): ``"hybrid"`` as above; ``"magnetic"``, **as flown**: in the science modes (fine 2 and the two
+  drag-free modes) the torquers only, commanded by the time-varying LQR of ``ch12-magnetic-pointing``
+  (:func:`magnetic_lqr_gains`, gain table uploaded by time as 27 references), no cold gas; the
+  cold-gas thrusters only damp the acquisition (fine 1). Why: with the torquers only, the yaw
+  weathervane mode left by coarse pointing (tens of mrad) is hardly damped (yaw torque exists only away
+  from the poles, and every yaw torque comes with a roll torque on the 16x lighter roll axis; the LQR
+  and an inertia-weighted PD tried in fine 1 both left a +-70 mrad yaw oscillation over 3000 s);
 - **drag-free**: the drag predictor of ``ch11`` runs from the start with the thrust actually commanded;
   the thrust is nominal in modes 1-3, the predicted drag fed forward in mode 4 (preparatory) and the
   ``ch11`` control law in mode 5 (normal), so the loop closes on a thrust that already matches the drag;
@@ -51,21 +59,22 @@ presence), magnetometer (100 nT), accelerometer (2e-11 m/s^2/sqrt(Hz)). Separati
 orbital frame, rates (2, -1.5, 1) deg/s (quick: (0.5, -0.4, 0.3) deg/s).
 
 Claims (full: separation -> despin -> Sun pointing -> fine 1 -> fine 2 -> DF prep -> one orbit of
-drag-free normal, 22 400 s; quick: lower separation rates, a 20 min normal phase, 7700 s); measured
+drag-free normal, 23 200 s; quick: lower separation rates, a 20 min normal phase, 8 900 s); measured
 values full / quick (seed 12):
 
 - the mode sequence coarse -> fine 1 -> fine 2 -> drag-free preparatory -> drag-free normal is
-  completed (fine 1 entered at 13 743 / 4 630 s); an early request of drag-free normal (during coarse
+  completed (fine 1 entered at 13 736 / 4 614 s); an early request of drag-free normal (during coarse
   pointing) is refused;
 - coarse pointing with the torquers only: the despin ends (7 110 / 1 690 s after separation from 2.7 /
   0.7 deg/s) with the body rate below 0.3 deg/s (0.04 / 0.09 deg/s); over the last 5 min of coarse
-  pointing the solar wings' normal is within 8 deg of the Sun (3.8 / 5.1 deg); no cold-gas torque is
+  pointing the solar wings' normal is within 8 deg of the Sun (3.7 / 5.1 deg); no cold-gas torque is
   commanded; the model error over the 60 s after the switch to fine 1 stays below 10 mrad, the coarse
-  sensor's 1-sigma scale (8.2 / 6.8 mrad: the rate of S relative to O is the only mismatch); the
-  reference transfer takes 630 / 660 s;
+  sensor's 1-sigma scale (2.7 / 3.8 mrad: the rate of S relative to O is the only mismatch); the
+  reference transfer takes one yaw period, 2162 s;
 - ECSS requirements in drag-free normal mode (bounds are proposals in ``studies/data/goce.json``):
   attitude APE and RPE (60 s windows, 99.7 %), attitude-error ASD on 5-100 mHz, residual
-  non-gravitational acceleration ASD below 0.025 um/s^2/sqrt(Hz) on 5-100 mHz;
+  non-gravitational acceleration ASD below 0.025 um/s^2/sqrt(Hz) on 5-100 mHz (APE 0.090 / 0.078 mrad of
+  0.5, RPE 0.007 / 0.006 mrad of 0.05, attitude ASD ratio 0.42 / 0.42, acceleration ASD ratio 0.14 / 0.14);
 - the stability inequalities hold: drag-free loop with the thruster lag (margin >= 0.5), each attitude
   axis with a 50 ms residual latency and a 10 % inertia error (margin >= 0.3); the drag-free
   performance inequality holds on 5-100 mHz;
@@ -74,7 +83,19 @@ values full / quick (seed 12):
   the attitude error stays within the APE bound;
 - the generated C (gcc -O2 -Wall -Werror, no allocation, valgrind clean on the first 2000 steps) run by
   the C harness on the recorded inputs of the whole simulation equals the CasADi step (max relative
-  difference <= 1e-12).
+  difference <= 1e-12);
+- as flown (``flown_``): the mode sequence is completed; in drag-free normal mode APE and RPE 60 s within
+  the magnetic-only proposals 5 and 0.5 mrad (full 3.3 / 0.22 mrad, quick 0.97 / 0.15 mrad), the residual
+  acceleration ASD below 0.025 um/s^2/sqrt(Hz) (ratio 0.14 full and quick), no cold-gas torque in fine 2 and
+  the drag-free modes, dipoles within 400 A m^2, thrust within 1-20 mN, its generated C equal to its
+  CasADi step. Not claimed: the attitude-error ASD proposal of 100 urad/sqrt(Hz) is NOT met with the
+  torquers only (14 / 8.3 x at the 5 mHz end of the band, yaw; the requirement table reports it as
+  FAIL): the yaw moves by mrad at orbital frequencies with the torquers only (the LQR's ~1 mHz
+  bandwidth, the lightly damped weathervane mode), and on 400 s Welch segments that motion reaches the
+  5 mHz end of the band (the median in-band ASD is ~0.2 urad/sqrt(Hz), far below the mask); the hybrid
+  meets it (ratio 0.42). A zero-phase high-pass before Welch was tried to separate leakage from in-band
+  motion: ``sosfiltfilt`` start-up transients put more power at 2.5-5 mHz than they removed, so the
+  estimator was left as it is (a longer record is the clean answer).
 """
 
 from __future__ import annotations
@@ -105,6 +126,7 @@ from ..symbolic.codegen import export_controller, run_harness
 from ..symbolic.constants import DEG, OMEGA_EARTH
 from ..symbolic.controller import Controller
 from ..symbolic.dragfree import drag_free_truth, velocity_accumulator
+from ..symbolic.errors import InputError
 from ..symbolic.frames import dcm_EN, dcm_ON_from_rv
 from ..symbolic.magnetic import dipole_field, igrf_dipole
 from ..symbolic.model import Model, connect, names_of, rename, symbols
@@ -172,9 +194,11 @@ class Config:
     despin_exit_rate, despin_calm_time : float
         Despin ends when the filtered field-direction rate stays below ``despin_exit_rate`` [rad/s] for
         ``despin_calm_time`` [s].
-    ref_slew_rate : float
-        Rate limit per axis of the reference transfer from the Sun-nadir frame to the orbital frame in
-        fine pointing 1 [rad/s].
+    ref_transfer_time : float or None
+        Duration of the reference transfer from the Sun-nadir frame to the orbital frame in fine
+        pointing 1 (a constant-rate ramp per axis) [s]; ``None`` (default): one period of the yaw
+        weathervane mode (:func:`reference_transfer_time`), so that the ramp leaves that lightly damped mode
+        at rest (a ramp of duration ``D`` excites it by ``sinc(omega D / 2)``).
     f_coarse_pred : float
         Centre frequency of the gyroless quaternion predictor of coarse pointing [Hz] (asymptotic pole
         placement of the per-axis model, poles spread 1.5x).
@@ -182,6 +206,17 @@ class Config:
         Natural frequency of the coarse-pointing PD law [Hz] (critically damped, inertia weighted: the
         same angular acceleration per axis), low against the field's rotation in body axes (~2 n) as the
         averaged magnetic control requires.
+    actuation : {"hybrid", "magnetic"}
+        Attitude actuation in fine pointing and drag-free (coarse pointing is torquers only either way):
+        ``"hybrid"`` the torquers + the cold-gas thrusters for the part of the demand along the field;
+        ``"magnetic"`` the torquers only, commanded by the time-varying LQR of
+        :func:`magnetic_lqr_gains` (GOCE as flown; the gains are the 27 extra references ``K_i_j``).
+    fly_as_flown : bool
+        With ``actuation="hybrid"``, :func:`run` also flies the ``"magnetic"`` variant (same seed) and
+        reports it with ``flown_`` metrics and claims.
+    lqr_period, lqr_theta, lqr_omega, lqr_dipole : float or tuple of float
+        Gain-table step [s] and cost scales (attitude [rad], rate [rad/s], dipole [A m^2]) of the
+        magnetic-only LQR (those of ``ch12-magnetic-pointing``).
     seed : int
     """
 
@@ -190,9 +225,9 @@ class Config:
     initial_rate_deg_s: tuple[float, float, float] = (2.0, -1.5, 1.0)
     epoch_jd: float = 2455136.5
     t_early_request: float = 60.0
-    t_request_fine2: float = 16000.0
-    t_request_prep: float = 16600.0
-    t_request_normal: float = 17000.0
+    t_request_fine2: float = 16800.0
+    t_request_prep: float = 17400.0
+    t_request_normal: float = 17800.0
     normal_duration: float = 5400.0
     dropout: tuple[float, float] = (600.0, 630.0)
     m_max: float = goce("torquer_dipole_max")
@@ -210,16 +245,29 @@ class Config:
     bdot_gain_factor: float = 4.0
     despin_exit_rate: float = 3e-3
     despin_calm_time: float = 300.0
-    ref_slew_rate: float = 2e-4
+    ref_transfer_time: float | None = None
     f_coarse_pred: float = 0.01
     f_coarse_law: float = 5e-4
+    actuation: str = "hybrid"
+    fly_as_flown: bool = True
+    lqr_period: float = 5.0
+    lqr_theta: tuple[float, float, float] = (3e-4, 1e-3, 3e-3)
+    lqr_omega: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    lqr_dipole: float = 50.0
     seed: int = 12
+
+    def __post_init__(self):
+        if self.actuation not in ("hybrid", "magnetic"):
+            raise InputError(
+                f"actuation: expected 'hybrid' (torquers + cold-gas thrusters in fine pointing) or 'magnetic' "
+                f"(torquers only, as GOCE flew), got {self.actuation!r}"
+            )
 
     @classmethod
     def quick(cls) -> Config:
         """Separation rates 4x lower (despin in ~30 min), shortened phases and a 20 min normal phase (CI)."""
-        return cls(initial_rate_deg_s=(0.5, -0.4, 0.3), t_request_fine2=6000.0, t_request_prep=6300.0,
-                   t_request_normal=6500.0, normal_duration=1200.0)  # fmt: skip
+        return cls(initial_rate_deg_s=(0.5, -0.4, 0.3), t_request_fine2=7200.0, t_request_prep=7500.0,
+                   t_request_normal=7700.0, normal_duration=1200.0)  # fmt: skip
 
     @property
     def duration(self) -> float:
@@ -228,14 +276,16 @@ class Config:
 
 
 # ---------------------------------------------------------------------- requirements (proposals)
-def requirements() -> dict:
+def requirements(actuation: str = "hybrid") -> dict:
     """Attitude and drag-free requirements (GOCE-like; attitude bounds are proposals, goce.json).
 
-    Canuto et al. (2018), Ch 12.
+    ``actuation="magnetic"`` (torquers only, as flown) takes the APE and RPE bounds proposed for
+    magnetic-only pointing (5 and 0.5 mrad), the others are the same. Canuto et al. (2018), Ch 12.
     """
+    mag = "_magnetic" if actuation == "magnetic" else ""
     return {
-        "ape": goce("attitude_ape_req_mrad") * 1e-3,
-        "rpe": goce("attitude_rpe_60s_req_mrad") * 1e-3,
+        "ape": goce(f"attitude_ape_req{mag}_mrad") * 1e-3,
+        "rpe": goce(f"attitude_rpe_60s_req{mag}_mrad") * 1e-3,
         "att_asd": goce("attitude_asd_req_urad_rhz") * 1e-6,
         "accel_asd": goce("drag_free_asd_req"),
         "band": tuple(goce("measurement_band_Hz")),
@@ -387,6 +437,131 @@ def axis_designs(cfg: Config) -> list[list[dict]]:
     return out
 
 
+# ---------------------------------------------------------------------- magnetic-only pointing (as flown)
+def linear_attitude(orb: dict, k_aero: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Small-angle attitude dynamics about the orbital frame: ``d/dt (theta, omega) = A x + B_tau tau``.
+
+    Linearised from :func:`emcraft.symbolic.rigid_body.orbital_attitude_model` (GOCE inertia, gravity
+    gradient, orbital-rate coupling) at ``q_BO = 1``, plus the fins' weathervane stiffness ``k_aero`` on
+    pitch and yaw [N m/rad] (default ``aero_stiffness_pitch_yaw`` of ``goce.json``, as :func:`truth`).
+    Returns ``A`` (6, 6) [1/s, 1/s^2] and ``B_tau`` (6, 3) [1/(kg m^2)]. Canuto et al. (2018), Ch 7.4.
+    """
+    body = orbital_attitude_model(goce_inertia("launch"), orbit_rate=orb["n"])
+    th, w, tau = ca.SX.sym("th", 3), ca.SX.sym("w", 3), ca.SX.sym("tau", 3)
+    q = ca.vertcat(ca.sqrt(1 - ca.sumsqr(th) / 4), th / 2)
+    xd = body.f(0.0, ca.vertcat(q, w), tau, ca.DM.zeros(3), body.p())
+    rhs = ca.vertcat(2 * xd[1:4], xd[4:7])
+    x = ca.vertcat(th, w)
+    f = ca.Function("lin", [x, tau], [ca.jacobian(rhs, x), ca.jacobian(rhs, tau)])
+    A, Bt = (np.asarray(v) for v in f(np.zeros(6), np.zeros(3)))
+    k = goce("aero_stiffness_pitch_yaw") if k_aero is None else float(k_aero)
+    A = A + Bt @ np.hstack([np.diag([0.0, -k, -k]), np.zeros((3, 3))])
+    return A, Bt
+
+
+def field_orbital(orb: dict, t: np.ndarray) -> np.ndarray:
+    """Predicted field in the orbital frame [T], shape ``(n, 3)``, at times ``t`` [s], shape ``(n,)``: the
+    :func:`magnetic_environment` model (IGRF-2020 tilted dipole rotating with the Earth, this study's
+    circular orbit) at the nominal attitude. Canuto et al. (2018), Ch 4.6."""
+    from ..symbolic.constants import R_EARTH
+
+    t = np.asarray(t, dtype=float).reshape(-1)
+    a = R_EARTH + goce("mean_altitude_km") * 1e3
+    env = magnetic_environment(orb["n"], a, goce("inclination_deg") * DEG, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    u = np.r_[np.zeros(6), 1.0, 0.0, 0.0, 0.0]
+    y = np.asarray(env.h.map(t.size)(t.reshape(1, -1), ca.DM(0, 1), u, ca.DM(0, 1), ca.DM(0, 1)))
+    return y[6:9].T
+
+
+def magnetic_lqr_gains(
+    orb: dict,
+    horizon: float,
+    *,
+    period: float = 5.0,
+    theta: tuple = (3e-4, 1e-3, 3e-3),
+    omega: tuple = (1.0, 1.0, 1.0),
+    dipole: float = 50.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Time-varying LQR on the predicted field: dipole ``m = -K(t) (theta, omega, d)``.
+
+    Discrete model at ``period`` (ZOH of the small-angle dynamics, :func:`linear_attitude`) with the
+    torque ``m x b_O(t)`` of the predicted field (:func:`field_orbital`), augmented with a constant torque
+    disturbance per axis (the EMC disturbance states, uncontrollable, not weighted); gains by
+    :func:`emcraft.design.lq.time_varying_lqr` over ``horizon`` + one orbit (so that the end effect is
+    gone), cost ``sum theta_i^2/theta_i^2 + omega_i^2/omega_i^2 + |m|^2/dipole^2`` (``omega = 1 rad/s``: rate
+    not weighted). The field is periodic at orbital frequency up to the Earth's rotation, so the gains are
+    a periodic-like schedule uploaded as a time table. Canuto et al. (2018), Ch 12 and Ch 13.
+
+    Parameters
+    ----------
+    orb : dict
+        From :func:`orbit`.
+    horizon : float
+        Time the table must cover [s].
+    period : float
+        Step of the recursion and of the table [s].
+    theta, omega : tuple of float
+        Per-axis cost scales on attitude [rad] and rate [rad/s].
+    dipole : float
+        Cost scale on the dipole [A m^2].
+
+    Returns
+    -------
+    t_k : numpy.ndarray, (N,)
+        Start times of the gain intervals [s].
+    K : numpy.ndarray, (N, 3, 9)
+        Gains, columns ``theta_x..z, omega_x..z, d_x..z`` [A m^2 per rad, per rad/s, per N m].
+    """
+    from scipy.linalg import expm
+
+    from ..design.lq import time_varying_lqr
+    from ..symbolic.attitude import skew
+
+    A, Bt = linear_attitude(orb)
+    M = np.zeros((9, 9))
+    M[:6, :6], M[:6, 6:] = A, Bt
+    E = expm(M * period)
+    Ad, Bd = E[:6, :6], E[:6, 6:]
+    Aa = np.block([[Ad, Bd], [np.zeros((3, 6)), np.eye(3)]])
+    n_k = int(np.ceil((horizon + 2 * np.pi / orb["n"]) / period))
+    t_k = np.arange(n_k) * period
+    b = field_orbital(orb, t_k + period / 2)
+    Ba = np.array([np.vstack([Bd @ -np.asarray(skew(bk)), np.zeros((3, 3))]) for bk in b])
+    w = list(np.asarray(theta, dtype=float) ** -2) + list(np.asarray(omega, dtype=float) ** -2) + [0.0] * 3
+    K = time_varying_lqr(Aa, Ba, np.diag(w) * period, np.eye(3) * dipole**-2 * period)
+    return t_k, K
+
+
+def magnetic_lqr_command(gains, x_hat, m_max: float, orb: dict):
+    """Dipole of the time-varying LQR from the per-axis predictor states, saturated by scaling.
+
+    Parameters
+    ----------
+    gains : casadi.SX, (27,)
+        The current row of the :func:`magnetic_lqr_gains` table, row-major ``(3, 9)``.
+    x_hat : casadi.SX, (9,)
+        Per-axis predictor states ``(theta, omega, d)`` of x, y, z [rad, rad/s, N m].
+    m_max : float
+        Dipole limit per torquer [A m^2].
+    orb : dict
+        From :func:`orbit` (for the linear model of :func:`linear_attitude`).
+
+    Returns
+    -------
+    (m_cmd (3,), m_raw (3,), s)
+        Saturated (direction kept) and unsaturated dipole [A m^2], and the scale ``s`` in ``(0, 1]``. The per-axis predictors lump stiffness and
+        coupling into ``d_hat``; the LQR model has them in ``A``, so the LQR sees ``d_hat - J A_omega x``
+        (nothing counted twice). Canuto et al. (2018), Ch 12.
+    """
+    Kt = ca.reshape(gains, 9, 3).T
+    A_lin, _ = linear_attitude(orb)
+    x6 = ca.vertcat(x_hat[0::3], x_hat[1::3])
+    d_eff = x_hat[2::3] - ca.mtimes(ca.DM(np.diag(np.diag(goce_inertia("launch"))) @ A_lin[3:6]), x6)
+    m_raw = -ca.mtimes(Kt, ca.vertcat(x6, d_eff))
+    s = ca.fmin(1, m_max / ca.fmax(ca.mmax(ca.fabs(m_raw)), 1e-300))
+    return s * m_raw, m_raw, s
+
+
 def attitude_inequalities(cfg: Config, designs) -> list[dict]:
     """Stability inequality of each attitude axis loop in the normal-mode gain set (fine 2).
 
@@ -415,14 +590,17 @@ def attitude_inequalities(cfg: Config, designs) -> list[dict]:
     return out
 
 
-def mode_manager() -> ModeManager:
+def mode_manager(actuation: str = "hybrid") -> ModeManager:
     """The five modes and their entry conditions (telemetry from the mission state predictor).
 
     Coarse pointing has two phases inside the mode, switched by the logic variable ``despun``: B-dot
     despin, then Sun-nadir pointing. Fine pointing 1 is entered automatically when the despin is over and
     the Sun-nadir pointing has settled; fine pointing 2 only when the reference transfer to the orbital
-    frame is complete (``ref_offset = 0``). Canuto et al. (2018), Ch 12.
+    frame is complete (``ref_offset = 0``). The attitude-error thresholds of fine 2 and of the drag-free
+    modes are 3 and 1 mrad with the cold-gas thrusters (``actuation="hybrid"``) and 10 and 5 mrad with the
+    torquers only (``"magnetic"``: the magnetic-only APE proposal is 5 mrad). Canuto et al. (2018), Ch 12.
     """
+    e2, e_df = (0.01, 5e-3) if actuation == "magnetic" else (3e-3, 1e-3)
     return ModeManager(
         [
             Mode("coarse"),
@@ -442,17 +620,17 @@ def mode_manager() -> ModeManager:
                 "fine2",
                 (
                     Condition("ref_offset", "<", 1e-9, "rad"),
-                    Condition("att_err", "<", 3e-3, "rad"),
+                    Condition("att_err", "<", e2, "rad"),
                     Condition("st_valid", ">=", 1.0),
                 ),
                 ("fine1",),
             ),
-            Mode("df_prep", (Condition("att_err", "<", 1e-3, "rad"), Condition("st_valid", ">=", 1.0)), ("fine2",)),
+            Mode("df_prep", (Condition("att_err", "<", e_df, "rad"), Condition("st_valid", ">=", 1.0)), ("fine2",)),
             Mode(
                 "df_normal",
                 (
                     Condition("t_in_mode", ">=", 120.0, "s"),
-                    Condition("att_err", "<", 1e-3, "rad"),
+                    Condition("att_err", "<", e_df, "rad"),
                     Condition("df_em", "<", 1e-6, "m/s"),
                 ),
                 ("df_prep",),
@@ -471,6 +649,24 @@ def bdot_gain(cfg: Config, orb: dict) -> float:
 
     xi = bd.xi_m(goce("inclination_deg") * DEG)
     return cfg.bdot_gain_factor * bd.bdot_gain(orb["n"], xi, float(np.min(np.diag(goce_inertia("launch")))))
+
+
+def reference_transfer_time(cfg: Config, orb: dict) -> float:
+    """Duration of the Sun-nadir -> orbital frame reference ramp in fine pointing 1 [s].
+
+    ``cfg.ref_transfer_time``, or one period ``2 pi / omega_yaw`` of the yaw weathervane mode of
+    :func:`linear_attitude` (fins + gravity gradient, ``omega_yaw^2 = -A[5, 2]``): a constant-rate ramp
+    lasting one period of a lightly damped mode leaves it at rest. Canuto et al. (2018), Ch 12.
+    """
+    if cfg.ref_transfer_time is not None:
+        if not np.isfinite(cfg.ref_transfer_time) or cfg.ref_transfer_time <= 0:
+            raise InputError(f"ref_transfer_time: expected a duration > 0 [s] or None, got {cfg.ref_transfer_time}")
+        return float(cfg.ref_transfer_time)
+    A, _ = linear_attitude(orb)
+    w2 = -A[5, 2]
+    if w2 <= 0:
+        raise InputError("ref_transfer_time: the yaw mode is not oscillatory (no weathervane stiffness); set it")
+    return float(2 * np.pi / np.sqrt(w2))
 
 
 def coarse_predictor(cfg: Config):
@@ -507,7 +703,7 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
       torque demand is projected orthogonal to the measured field (no cold gas).
     - Fine pointing 1 (mode 2): the star tracker's ``theta_BO`` minus a reference offset ``r`` set at the
       switch to ``theta_BO - theta_hat`` (bumpless: the predictor sees no step) and brought to zero at
-      ``ref_slew_rate`` per axis: the reference moves from the Sun-nadir frame to the orbital frame.
+      ``ref_transfer_time``: the reference moves from the Sun-nadir frame to the orbital frame.
     - Modes 2-5: torquers + cold-gas thrusters (part of the demand along the field), drag-free as before.
 
     Parameters
@@ -527,7 +723,8 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     Controller
         ``goce_obc``: measurements ``q_st_0..3`` (star tracker ``q_BO``), ``s_B_x..z_meas``,
         ``nadir_B_x..z_meas`` (coarse Earth/Sun sensor, B axes), ``B_B_x..z_meas`` [T], ``v_meas`` [m/s],
-        ``st_valid``, ``sun_visible_meas``; reference ``mode_request``; commands ``m_cmd_x..z`` [A m^2], ``tau_cmd_x..z``
+        ``st_valid``, ``sun_visible_meas``; references ``mode_request`` (and ``K_0_0..K_2_8``, the
+        current row of the LQR gain table, with ``actuation="magnetic"``); commands ``m_cmd_x..z`` [A m^2], ``tau_cmd_x..z``
         [N m], ``F_cmd`` [N]. Canuto et al. (2018), Ch 12.
     """
     from ..symbolic.determination import triad
@@ -543,7 +740,7 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     bf2 = symbols("bf2_x bf2_y bf2_z")
     despun = symbols("despun")
     t_calm = symbols("t_calm")
-    r_off = symbols("r_off_x r_off_y r_off_z")
+    r0 = symbols("r0_x r0_y r0_z")
     q_hat = symbols("q_BS_hat_0 q_BS_hat_1 q_BS_hat_2 q_BS_hat_3")
     w_hat = symbols("omega_BS_hat_x omega_BS_hat_y omega_BS_hat_z")
     d_hat = symbols("d_BS_hat_x d_BS_hat_y d_BS_hat_z")
@@ -556,10 +753,16 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     st_valid = symbols("st_valid")
     sun_ok = symbols("sun_visible_meas")
     req = symbols("mode_request")
+    magnetic = cfg.actuation == "magnetic"
+    gains = symbols([f"K_{i}_{j}" for i in range(3) for j in range(9)]) if magnetic else ca.SX(0, 1)
     flags = mode_flags(mode[0], len(MODES))
     q_ref = ca.DM([1.0, 0.0, 0.0, 0.0])
     # coarse Earth/Sun sensor: attitude relative to the Sun-nadir frame by TRIAD (Sun first: the anchor)
     q_BS = triad(ca.horzcat(s_m, n_m).T, ca.DM(SUN_NADIR_FRAME))
+    # reference transfer Sun-nadir -> orbital frame in fine 1: the offset r0 set at the switch, ramped to
+    # zero over the transfer time (t_in_mode counts from the switch)
+    D = reference_transfer_time(cfg, orb)
+    r_off = flags[1] * r0 * ca.fmax(0, 1 - t_in[0] / D)
     th_st = small_angle_error(q_st, q_ref) - r_off
     valid = st_valid[0]
     # B-dot despin: filtered field direction, one-step difference
@@ -612,17 +815,27 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
         x_next.append(xnext_a)
         tau_des.append(tau_a)
         e_m_all.append(gate * (th_meas[axis] - xa[0]))
-    tau_des = flags[0] * tau_coarse + (1 - flags[0]) * ca.vertcat(*tau_des)
+    # science modes (fine 2, drag-free) with torquers only when actuation = "magnetic"
+    sci = (flags[2] + flags[3] + flags[4]) if magnetic else 0
+    tau_fine = ca.vertcat(*tau_des)
+    if magnetic:
+        # as flown: the time-varying LQR dipole on the per-axis predictor states
+        m_lqr, m_raw, _ = magnetic_lqr_command(gains, ca.vertcat(*x_next), cfg.m_max, orb)
+        tau_fine = sci * ca.cross(m_raw, b) + (1 - sci) * tau_fine
+    tau_des = flags[0] * tau_coarse + (1 - flags[0]) * tau_fine
     # torque distribution: the magnetic torquers give the part of the demand orthogonal to the field,
     # the cold-gas thrusters the rest (the component along b, and what the dipole limit cuts) - not in
     # coarse pointing, which is magnetic only; during the despin the dipole is the B-dot law's
-    m_proj, tau_mag, _ = magnetorquer_command(tau_des, b, cfg.m_max)
+    m_fine, _, _ = magnetorquer_command(tau_des, b, cfg.m_max)
+    if magnetic:
+        m_fine = sci * m_lqr + (1 - sci) * m_fine
     # coarse: the dipole that best gives the demanded angular acceleration (inertia weighted), so that a
     # yaw demand does not spin the 16x lighter roll axis
     m_wls, _, _ = magnetic_allocation(tau_coarse, b, J_B, cfg.m_max)
-    m_cmd = in_despin * m_bdot + (1 - in_despin) * (flags[0] * m_wls + (1 - flags[0]) * m_proj)
+    m_cmd = in_despin * m_bdot + (1 - in_despin) * (flags[0] * m_wls + (1 - flags[0]) * m_fine)
     tau_mag = ca.cross(m_cmd, b)
-    tau_cmd = (1 - flags[0]) * ca.fmin(ca.fmax(tau_des - tau_mag, -cfg.tau_thr_max), cfg.tau_thr_max)
+    # cold gas: never in coarse pointing; with actuation = "magnetic" only in fine 1 (the acquisition)
+    tau_cmd = (1 - flags[0] - sci) * ca.fmin(ca.fmax(tau_des - tau_mag, -cfg.tau_thr_max), cfg.tau_thr_max)
     tau_ach = tau_mag + tau_cmd
     # drag-free: the predictor runs from the start with the applied thrust; the law acts in df_normal
     # bumpless transfer: the velocity accumulated before drag-free normal is moved into an offset at the
@@ -647,23 +860,19 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     tel = ca.vertcat(rate_norm, att_err, valid, df_em, t_in[0], despun[0], ref_offset)
     mode_next = mm.next_mode(mode[0], tel, req[0])
     t_in_next = ca.if_else(mode_next == mode[0], t_in[0] + T, 0.0)
-    # reference transfer Sun-nadir -> orbital frame: offset set at the coarse -> fine 1 switch, then
-    # brought to zero at the slew-rate limit
+    # the transfer offset, set at the coarse -> fine 1 switch so that the predictor sees no step
     to_fine = ca.logic_and(mode_next == 1, mode[0] == 0)
-    th_st_raw = small_angle_error(q_st, q_ref)
-    r_set = th_st_raw - ca.vertcat(xall[0], xall[3], xall[6])
-    step_r = cfg.ref_slew_rate * T
-    r_decay = r_off - ca.fmin(ca.fmax(r_off, -step_r), step_r)
-    r_off_next = ca.if_else(to_fine, r_set, (1 - flags[0]) * r_decay)
+    r_set = small_angle_error(q_st, q_ref) - ca.vertcat(xall[0], xall[3], xall[6])
+    r0_next = ca.if_else(to_fine, r_set, r0)
     switch = ca.logic_and(mode_next == 4, mode[0] != 4)
     shift = ca.if_else(switch, zdf_next[iv], 0.0)
     zdf_next = ca.vertcat(zdf_next[:iv], zdf_next[iv] - shift, zdf_next[iv + 1 :])
     v_off_next = v_off[0] + shift
     lo, hi = df.Config().thrust_range
     F_sat = ca.logic_or(F_cmd < lo, F_cmd > hi)
-    z = ca.vertcat(mode, t_in, v_off, xh, tau_prev, bf1, bf2, despun, t_calm, r_off, q_hat, w_hat, d_hat, zdf)
+    z = ca.vertcat(mode, t_in, v_off, xh, tau_prev, bf1, bf2, despun, t_calm, r0, q_hat, w_hat, d_hat, zdf)
     z_next = ca.vertcat(mode_next, t_in_next, v_off_next, xall, tau_ach, bf1_next, bf2_next, despun_next,
-                        t_calm_next, r_off_next, qh_n, wh_n, dh_n, zdf_next)  # fmt: skip
+                        t_calm_next, r0_next, qh_n, wh_n, dh_n, zdf_next)  # fmt: skip
     u = ca.vertcat(m_cmd, tau_cmd, F_cmd)
     out = ca.vertcat(mode[0], xall, ca.vertcat(*e_m_all), tau_des, tau_ach, use_st * (1 - valid), F_sat, df_em, rate_norm, att_err,
                      in_despin, w_field, ref_offset, th_cs, 1 - sun_ok[0])  # fmt: skip
@@ -686,7 +895,8 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
         df_ctrl.z0,
     ]
     return Controller.build(
-        "goce_obc", t=t, z=z, y_meas=ca.vertcat(q_st, s_m, n_m, b, v_meas, st_valid, sun_ok), ref=req, z_next=z_next, u=u,
+        "goce_obc_magnetic" if magnetic else "goce_obc", t=t, z=z,
+        y_meas=ca.vertcat(q_st, s_m, n_m, b, v_meas, st_valid, sun_ok), ref=ca.vertcat(req, gains), z_next=z_next, u=u,
         out=out, T=T, z0=z0, commands=["m_cmd_x", "m_cmd_y", "m_cmd_z", "tau_cmd_x", "tau_cmd_y", "tau_cmd_z", "F_cmd"], diagnostics=diag,
     )  # fmt: skip
 
@@ -701,7 +911,7 @@ def build(cfg: Config) -> dict:
     df_design = df.design(dcfg, orb)
     df_ctrl = df_design["controller"]
     designs = axis_designs(cfg)
-    mm = mode_manager()
+    mm = mode_manager(cfg.actuation)
     ctrl = mission_controller(cfg, orb, designs, df_ctrl, mm)
     lo, hi = dcfg.thrust_range
     act = actuator_model(
@@ -720,18 +930,29 @@ def build(cfg: Config) -> dict:
 
 
 def request_schedule(cfg: Config):
-    """Mode requests by time: index of the requested mode, or -1.
+    """References by time: index of the requested mode (or -1), and with ``actuation="magnetic"`` the
+    current row of the LQR gain table (:func:`magnetic_lqr_gains` over the run, uploaded by time).
 
     Canuto et al. (2018), Ch 12.
     """
+    table = None
+    if cfg.actuation == "magnetic":
+        _, K = magnetic_lqr_gains(orbit(cfg), cfg.duration, period=cfg.lqr_period, theta=cfg.lqr_theta,
+                                  omega=cfg.lqr_omega, dipole=cfg.lqr_dipole)  # fmt: skip
+        table = K.reshape(K.shape[0], 27)
 
-    def ref(t: float) -> np.ndarray:
+    def request(t: float) -> float:
         if cfg.t_early_request <= t < cfg.t_early_request + 10:
-            return np.array([4.0])  # drag-free normal during coarse pointing: must be refused
+            return 4.0  # drag-free normal during coarse pointing: must be refused
         for t_req, k in ((cfg.t_request_normal, 4), (cfg.t_request_prep, 3), (cfg.t_request_fine2, 2)):
             if t >= t_req:
-                return np.array([float(k)])
-        return np.array([-1.0])
+                return float(k)
+        return -1.0
+
+    def ref(t: float) -> np.ndarray:
+        if table is None:
+            return np.array([request(t)])
+        return np.r_[request(t), table[min(int(t // cfg.lqr_period), table.shape[0] - 1)]]
 
     return ref
 
@@ -754,12 +975,13 @@ def mission_metrics(ds, mission: Config, settle: float = 100.0, mass: float = go
     -------
     (dict, dict)
         Scalar metrics (margins ``1 - value/bound``, thrust and dipole extremes [N, A m^2], flags) and
-        the arrays ``t, err (n, 3) [rad], a_ng [m/s^2], F [N], mode, sel`` used for them; the coarse-
+        the arrays ``t, err (n, 3) [rad], a_ng [m/s^2], F [N], mode, sel`` used for them and
+        ``requirements`` (the four ``RequirementResult``: APE, RPE, attitude ASD, acceleration ASD); the coarse-
         pointing figures of :func:`coarse_metrics` are included. When drag-free
         normal mode is never entered, the requirements are evaluated from ``t_request_normal + settle``
         and ``mode_sequence_completed`` is 0. Canuto et al. (2018), Ch 12.2; ECSS-E-ST-60-10C.
     """
-    req = requirements()
+    req = requirements(mission.actuation)
     t = ds["time"].values
     out, y = ds["out"], ds["y"]
     mode = out.sel(out_channel="mode_now").values
@@ -809,7 +1031,8 @@ def mission_metrics(ds, mission: Config, settle: float = 100.0, mass: float = go
         "ape_during_dropout": float(np.max(np.linalg.norm(err[drop], axis=1))) if drop.any() else 0.0,
     }
     m.update(coarse_metrics(ds, mission))
-    return m, {"t": t, "err": err, "a_ng": a_ng, "F": F, "mode": mode, "sel": sel}
+    return m, {"t": t, "err": err, "a_ng": a_ng, "F": F, "mode": mode, "sel": sel,
+               "requirements": [r_ape, r_rpe, r_asd, r_acc]}  # fmt: skip
 
 
 def coarse_metrics(ds, mission: Config, window: float = 300.0) -> dict:
@@ -829,7 +1052,8 @@ def coarse_metrics(ds, mission: Config, window: float = 300.0) -> dict:
         ``initial_rate`` and ``rate_at_despin_end`` (truth ``|omega_BO_B|``) [rad/s], ``t_despun`` [s]
         (``inf`` if the despin never ends), ``sun_error_max`` (angle of the solar wings' normal ``-y_B``
         from the Sun over the last ``window`` of coarse pointing) [rad], ``coarse_thruster_torque_max``
-        (cold-gas torque commanded in coarse pointing) [N m], ``coarse_dipole_max`` [A m^2],
+        (cold-gas torque commanded in coarse pointing), ``thruster_torque_max`` (in the whole run) and
+        ``science_thruster_torque_max`` (in fine 2 and the drag-free modes) [N m], ``coarse_dipole_max`` [A m^2],
         ``fine1_model_error_max`` (largest attitude model error over the 60 s after entering fine
         pointing 1: the reference transfer is bumpless when it stays at the star tracker's noise) [rad]
         and ``ref_transfer_duration`` (time from fine 1 entry until the reference offset is zero) [s].
@@ -866,6 +1090,8 @@ def coarse_metrics(ds, mission: Config, window: float = 300.0) -> dict:
         "sun_error_max": float(np.max(sun_err[last])) if last.any() else np.inf,
         "coarse_thruster_torque_max": float(np.max(np.abs(tau_cmd[coarse]))) if coarse.any() else 0.0,
         "coarse_dipole_max": float(np.max(np.abs(m_app[coarse]))) if coarse.any() else 0.0,
+        "thruster_torque_max": float(np.max(np.abs(tau_cmd))),
+        "science_thruster_torque_max": float(np.max(np.abs(tau_cmd[mode >= 2]))) if np.any(mode >= 2) else 0.0,
         "fine1_model_error_max": em_max,
         "ref_transfer_duration": transfer,
     }
@@ -902,71 +1128,79 @@ def initial_controller_state(cfg: Config, ctrl: Controller) -> np.ndarray:
 
 
 def run(cfg: Config) -> StudyResult:
-    """Design, simulate the mission (fused, compiled), verify the requirements, export and check the C."""
-    b = build(cfg)
-    loop, ctrl, orb = b["loop"], b["controller"], b["orb"]
-    t0 = time.perf_counter()
-    ds = loop.simulate(cfg.duration, x0=initial_state(cfg, orb), ref=request_schedule(cfg), seed=cfg.seed,
-                       z0=initial_controller_state(cfg, ctrl),
-                       mode="fused", compiled=True, u0=[0, 0, 0, 0, 0, 0, orb["drag_mean"]])  # fmt: skip
-    wall_sim = time.perf_counter() - t0
-    t = ds["time"].values
-    out = ds["out"]
-    mode = out.sel(out_channel="mode_now").values
+    """Design, simulate the mission (fused, compiled), verify the requirements, export and check the C;
+    with ``fly_as_flown`` also the magnetic-only variant (``flown_`` metrics)."""
     res = StudyResult()
-    res.add("simulated_time", float(t[-1] - t[0]), "s")
-    res.add("simulation_wall_time", wall_sim, "s", "fused compiled, including code generation")
-    m, arrays = mission_metrics(ds, cfg)
+    b = _fly(cfg, res, "", valgrind=True)
     ineq_df = df.inequalities(b["df_cfg"], b["df_design"])
     res.add("df_stability_margin", ineq_df["stability"].margin, "-", "drag-free loop, thruster lag")
     res.add("df_performance_margin_dB", ineq_df["performance"].margin_db, "dB", "drag-free, 5-100 mHz")
     ineq_att = attitude_inequalities(cfg, b["designs"])
     for c, q in zip("xyz", ineq_att):
-        res.add(
-            f"att_stability_margin_{c}",
-            q["stability"].margin,
-            "-",
-            f"latency {cfg.latency} s, inertia +-{cfg.inertia_error}",
-        )
-    units = {"ape_att_value": "rad", "rpe_att_value": "rad", "ape_during_dropout": "rad", "dipole_max": "A m^2"}
-    units |= {k: "N" for k in ("thrust_min", "thrust_max", "thrust_step_at_switch", "thrust_step_drag_offset")}
-    units |= {"t_enter_df_normal": "s", "t_despun": "s", "ref_transfer_duration": "s", "coarse_dipole_max": "A m^2"}
-    units |= {"initial_rate": "rad/s", "rate_at_despin_end": "rad/s", "sun_error_max": "rad"}
-    units |= {"coarse_thruster_torque_max": "N m", "fine1_model_error_max": "rad"}
+        res.add(f"att_stability_margin_{c}", q["stability"].margin, "-",
+                f"latency {cfg.latency} s, inertia +-{cfg.inertia_error}")  # fmt: skip
+    res.data.update(sens=[ineq_df["sensitivity"]] + [q["sensitivity"] for q in ineq_att])
+    if cfg.actuation == "hybrid" and cfg.fly_as_flown:
+        fl = StudyResult()
+        _fly(dataclasses_replace(cfg, actuation="magnetic"), fl, "flown_", valgrind=False)
+        res.metrics.update(fl.metrics)
+        res.data["flown"] = fl.data
+    return res
+
+
+_UNITS = {"ape_att_value": "rad", "rpe_att_value": "rad", "ape_during_dropout": "rad", "dipole_max": "A m^2"}
+_UNITS |= {k: "N" for k in ("thrust_min", "thrust_max", "thrust_step_at_switch", "thrust_step_drag_offset")}
+_UNITS |= {"t_enter_df_normal": "s", "t_despun": "s", "ref_transfer_duration": "s", "coarse_dipole_max": "A m^2"}
+_UNITS |= {"initial_rate": "rad/s", "rate_at_despin_end": "rad/s", "sun_error_max": "rad"}
+_UNITS |= {"coarse_thruster_torque_max": "N m", "thruster_torque_max": "N m", "fine1_model_error_max": "rad"}
+_UNITS |= {"science_thruster_torque_max": "N m"}
+
+
+def _fly(cfg: Config, res: StudyResult, prefix: str, valgrind: bool) -> dict:
+    """One mission run: simulate, requirement metrics, the generated C against the CasADi step.
+
+    Metrics go to ``res`` with ``prefix``; arrays to ``res.data``. Returns :func:`build`'s dict.
+    """
+    b = build(cfg)
+    loop, ctrl, orb = b["loop"], b["controller"], b["orb"]
+    sched = request_schedule(cfg)
+    t0 = time.perf_counter()
+    ds = loop.simulate(cfg.duration, x0=initial_state(cfg, orb), ref=sched, seed=cfg.seed,
+                       z0=initial_controller_state(cfg, ctrl),
+                       mode="fused", compiled=True, u0=[0, 0, 0, 0, 0, 0, orb["drag_mean"]])  # fmt: skip
+    wall_sim = time.perf_counter() - t0
+    t = ds["time"].values
+    mode = ds["out"].sel(out_channel="mode_now").values
+    res.add(f"{prefix}simulated_time", float(t[-1] - t[0]), "s")
+    res.add(f"{prefix}simulation_wall_time", wall_sim, "s", "fused compiled, including code generation")
+    m, arrays = mission_metrics(ds, cfg)
     for k, v in m.items():
-        res.add(k, v, units.get(k, "-"))
-    req = requirements()
+        res.add(f"{prefix}{k}", v, _UNITS.get(k, "-"))
+    req = requirements(cfg.actuation)
     err, sel = arrays["err"], arrays["sel"]
-    results = [
-        ape(err[sel], req["ape"]),
-        rpe(err[sel], cfg.T, 60.0, req["rpe"]),
-        asd_bound(err[sel], cfg.T, req["band"], req["att_asd"], unit="rad/sqrt(Hz)"),
-        asd_bound(arrays["a_ng"][sel], cfg.T, req["band"], req["accel_asd"], unit="m/s^2/sqrt(Hz)"),
-    ]
-    res.add("requirement_table", requirement_table(results), "-")
+    res.add(f"{prefix}requirement_table", requirement_table(arrays["requirements"]), "-")
     entered = {MODES[k]: float(t[np.argmax(mode == k)]) if np.any(mode == k) else np.inf for k in range(5)}
     for k, v in entered.items():
-        res.add(f"t_enter_{k}", v, "s")
-    m_app = ds["u_applied"].values[:, :3]
-    F, a_ng = arrays["F"], arrays["a_ng"]
+        res.add(f"{prefix}t_enter_{k}", v, "s")
     # generated C on the recorded inputs vs the CasADi step
-    rows = np.column_stack([t, ds["y_meas"].values, np.array([request_schedule(cfg)(tt)[0] for tt in t])])
+    rows = np.column_stack([t, ds["y_meas"].values, np.array([sched(tt) for tt in t])])
     from tempfile import mkdtemp
 
-    c_dir = Path(mkdtemp(prefix="goce_obc_"))
+    c_dir = Path(mkdtemp(prefix=f"{ctrl.name}_"))
     ex = export_controller(ctrl, c_dir, units=_units(ctrl), notes=_notes())
     got = run_harness(ex, rows)
     ref = _vm_rows(ctrl, rows)
     scale = np.maximum(np.abs(ref), 1e-9)
-    res.add("c_vs_casadi_rel", float(np.max(np.abs(got - ref) / scale)), "-", f"{rows.shape[0]} steps")
-    vg = run_harness(ex, rows[:2000], valgrind=True)
-    res.add("valgrind_clean", float(vg.shape[0] == 2000), "bool")
-    res.data.update(sens=[ineq_df["sensitivity"]] + [q["sensitivity"] for q in ineq_att])
+    res.add(f"{prefix}c_vs_casadi_rel", float(np.max(np.abs(got - ref) / scale)), "-", f"{rows.shape[0]} steps")
+    if valgrind:
+        vg = run_harness(ex, rows[:2000], valgrind=True)
+        res.add(f"{prefix}valgrind_clean", float(vg.shape[0] == 2000), "bool")
     w_norm = np.linalg.norm(np.column_stack([ds["y"].sel(y_channel=f"omega_BO_B_{c}").values for c in "xyz"]), axis=1)
     sun_err = np.arccos(np.clip(-ds["y"].sel(y_channel="s_B_y").values, -1.0, 1.0))
-    res.data.update(t=t, mode=mode, err=err, a_ng=a_ng, F=F, m=m_app, req=req, sel=sel, c_dir=c_dir, export=ex,
-                    entered=entered, w_norm=w_norm, sun_err=sun_err, t_despun=m["t_despun"])  # fmt: skip
-    return res
+    res.data.update(t=t, mode=mode, err=err, a_ng=arrays["a_ng"], F=arrays["F"], m=ds["u_applied"].values[:, :3],
+                    req=req, sel=sel, c_dir=c_dir, export=ex, entered=entered, w_norm=w_norm, sun_err=sun_err,
+                    t_despun=m["t_despun"])  # fmt: skip
+    return b
 
 
 def _vm_rows(ctrl: Controller, rows: np.ndarray) -> np.ndarray:
@@ -987,6 +1221,8 @@ def _units(ctrl: Controller) -> dict:
     u |= {f"B_B_{c}_meas": "T" for c in "xyz"} | {"v_meas": "m/s", "st_valid": "-", "mode_request": "-"}
     u |= {"sun_visible_meas": "-"}
     u |= {f"m_cmd_{c}": "A m^2" for c in "xyz"} | {f"tau_cmd_{c}": "N m" for c in "xyz"} | {"F_cmd": "N"}
+    col = ["A m^2/rad"] * 3 + ["A m^2 s/rad"] * 3 + ["A m^2/(N m)"] * 3
+    u |= {f"K_{i}_{j}": col[j] for i in range(3) for j in range(9)}
     return u
 
 
@@ -998,7 +1234,9 @@ def _notes() -> dict:
     n |= {f"B_B_{c}_meas": "magnetometer, body axes" for c in "xyz"}
     n |= {"v_meas": "accumulated along-track velocity increments", "mode_request": "requested mode index or -1"}
     n |= {f"m_cmd_{c}": "torquer dipole, body axes" for c in "xyz"} | {"F_cmd": "ion thrust along +x_B"}
-    n |= {f"tau_cmd_{c}": "cold-gas thruster torque, body axes" for c in "xyz"}
+    n |= {f"tau_cmd_{c}": "cold-gas thruster torque, body axes (0 with actuation='magnetic')" for c in "xyz"}
+    n |= {f"K_{i}_{j}": "magnetic-only LQR gain, row i of m = -K (theta, omega, d), current table row"
+          for i in range(3) for j in range(9)}  # fmt: skip
     return n
 
 
@@ -1045,6 +1283,38 @@ def check(result: StudyResult) -> list:
         ),  # fmt: skip
         claim("generated C vs CasADi step over the whole run", result["c_vs_casadi_rel"], "<=", 1e-12, "-"),
         holds("valgrind clean on 2000 steps", result["valgrind_clean"] == 1),
+    ] + (_check_flown(result) if "flown_ape_att_value" in result.metrics else [])
+
+
+def _check_flown(result: StudyResult) -> list:
+    """Claims of the as-flown (magnetic torquers + ion thrusters) variant."""
+    r = requirements("magnetic")
+    return [
+        holds("as flown: mode sequence completed", result["flown_mode_sequence_completed"] == 1),
+        claim(
+            "as flown: APE (drag-free normal, magnetic-only bound)",
+            result["flown_ape_att_value"],
+            "<=",
+            r["ape"],
+            "rad",
+        ),
+        claim("as flown: RPE 60 s (magnetic-only bound)", result["flown_rpe_att_value"], "<=", r["rpe"], "rad"),
+        claim(
+            "as flown: residual acceleration ASD margin on 5-100 mHz", result["flown_asd_acc_margin"], ">=", 0.0, "-"
+        ),
+        claim(
+            "as flown: no cold-gas torque in fine 2 and drag-free",
+            result["flown_science_thruster_torque_max"],
+            "<=",
+            0.0,
+            "N m",
+        ),  # fmt: skip
+        claim("as flown: dipole within 400 A m^2", result["flown_dipole_max"], "<=", 400.0 * (1 + 1e-9), "A m^2"),
+        claim("as flown: ion thrust within 1-20 mN (lowest)", result["flown_thrust_min"], ">=", 1e-3 * (1 - 1e-9), "N"),
+        claim(
+            "as flown: ion thrust within 1-20 mN (highest)", result["flown_thrust_max"], "<=", 20e-3 * (1 + 1e-9), "N"
+        ),
+        claim("as flown: generated C vs CasADi step", result["flown_c_vs_casadi_rel"], "<=", 1e-12, "-"),
     ]
 
 
@@ -1162,5 +1432,24 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     ex = d["export"]
     for p in (ex.c_file, ex.h_file, ex.io_header, ex.main_c):
         shutil.copy(p, c_out / p.name)
-    (out_dir / "requirements.txt").write_text(result["requirement_table"] + "\n")
-    return [path, sv_path]
+    paths = [path, sv_path]
+    text = result["requirement_table"] + "\n"
+    if "flown" in d:
+        fl = d["flown"]
+        fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
+        plot_attitude_errors(axes[0], fl["t"], fl["err"], fl["req"]["ape"])
+        axes[0].set_title("as flown: torquers only in fine 2 and drag-free (APE bound 5 mrad)")
+        ax = axes[1]
+        ax.plot(fl["t"] / 60, fl["m"], lw=0.4)
+        ax.set_xlabel("time [min]")
+        ax.set_ylabel("dipoles [A m^2]")
+        ax.set_title("as flown: torquer dipoles")
+        ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        p_fl = out_dir / "goce_as_flown.png"
+        fig.savefig(p_fl, dpi=110)
+        plt.close(fig)
+        paths.append(p_fl)
+        text += "\nas flown (magnetic torquers + ion thrusters)\n" + result["flown_requirement_table"] + "\n"
+    (out_dir / "requirements.txt").write_text(text)
+    return paths

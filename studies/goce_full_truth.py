@@ -40,18 +40,18 @@ requirements and checks by ``goce.mission_metrics``, the same bounds as ``goce``
 flown unchanged: no re-tuning was needed against this truth.
 
 - the mode sequence coarse -> fine 1 -> fine 2 -> DF prep -> DF normal is completed (fine 1 at 3204 s,
-  then the requests) and the early drag-free request refused; the coasting flag is raised exactly during
+  the reference transfer to the orbital frame over 2162 s, then the requests) and the early drag-free request refused; the coasting flag is raised exactly during
   the 30 s star-tracker dropout;
 - coarse pointing with the torquers only (no cold-gas torque commanded): over its last 5 min the solar
   wings' normal is within 8 deg of the Sun (6.9 deg);
-- in drag-free normal mode (quick, seed 12): APE 0.018 mrad (bound 0.5), RPE 60 s 0.005 mrad (bound
-  0.05), attitude-error ASD 0.35 of the 100 urad/sqrt(Hz) mask on 5-100 mHz; full run: APE 0.027 mrad,
-  RPE 0.006 mrad, ASD ratio 0.43;
-- residual along-track acceleration ASD on 5-100 mHz: 0.36 of 0.025 um/s^2/sqrt(Hz) in quick mode, 0.29
+- in drag-free normal mode (quick, seed 12): APE 0.027 mrad (bound 0.5), RPE 60 s 0.006 mrad (bound
+  0.05), attitude-error ASD 0.24 of the 100 urad/sqrt(Hz) mask on 5-100 mHz; full run: APE 0.027 mrad,
+  RPE 0.006 mrad, ASD ratio 0.40;
+- residual along-track acceleration ASD on 5-100 mHz: 0.24 of 0.025 um/s^2/sqrt(Hz) in quick mode, 0.31
   in the full run;
-- ion thrust 3.7-5.6 mN in quick mode (2.5-6.3 mN full, following the panel drag), always within 1-20 mN;
+- ion thrust 2.7-5.7 mN in quick mode (2.5-6.3 mN full, following the panel drag), always within 1-20 mN;
   dipoles up to 400 A m^2 (saturated in coarse pointing), within the limit;
-- the truth is exercised: the panel drag varies by a factor 3 (claim: more than 20 %) along the run
+- the truth is exercised: the panel drag varies by a factor 3.0-3.2 (claim: more than 20 %) along the run
   (ellipsoidal height 248-270 km, attitude, density fluctuation); largest torques: gravity gradient
   1.3 mN m, aerodynamic 0.44 mN m (coarse pointing), SRP 0.015 mN m; SRP force up to 5 uN. No eclipse at
   this epoch for the dawn-dusk orbit (sunlit fraction 1; the conical shadow is tested in
@@ -77,8 +77,8 @@ held up to 0.9 s and read as current, ``gnss_use_age=False``) the predicted fram
 frame by ``n * 0.45 s = 0.53 mrad`` in pitch on average and the APE is 0.54 mrad, over the 0.5 mrad bound
 (quick, seed 12). The quick ``"gnss"`` variant is flown by every quick and full run
 (``Config.compare_gnss``; metrics and claims prefixed ``gnss_``) and the ``goce`` requirements hold against
-the TRUE orbital frame (quick, seed 12): APE 0.017 mrad, RPE 60 s 0.0078 mrad, attitude ASD ratio 0.55,
-residual acceleration ASD ratio 0.28, mode sequence completed, early request refused, coasting flag exactly
+the TRUE orbital frame (quick, seed 12): APE 0.030 mrad, RPE 60 s 0.007 mrad, attitude ASD ratio 0.27,
+residual acceleration ASD ratio 0.29 (full: 0.029 mrad, 0.006 mrad, 0.40, 0.31), mode sequence completed, early request refused, coasting flag exactly
 in the dropout, a correction on 10 % of the control steps and the held fix at most 0.9 s old (values of
 the acquired scenario above; with the earlier 2000 s scenario, quick seeds 1-3: APE 0.020-0.026 mrad).
 The predicted orbital frame is off the true one by 1.6 urad RMS (x 0.42, y 0.97, z 1.23 urad) and 3.9 urad at
@@ -86,9 +86,9 @@ worst in drag-free normal (claim: at most 10 urad, 2 % of the APE bound; seeds 1
 3.9-4.4 urad at worst); the onboard ``q_BO_meas`` is off the true ``q_BO`` by 74 urad RMS, the star-tracker
 noise (2/15 arcsec), as with the true reference. The ``"gnss"`` values differ from the ``"true"`` ones by
 the noise realisation (the added receiver changes the random draws), not by the reference: the frame error
-is 1/10 of the APE. Full run (90 min in drag-free normal), ``"gnss"``: APE 0.026 mrad, RPE 0.0063 mrad,
-attitude ASD ratio 0.47, acceleration ASD ratio 0.28, thrust 2.5-6.3 mN, frame error 1.6 urad RMS and 4.9
-urad at worst, every claim passed (run time of both variants 31 s). (Before the age tag, the receiver was
+is 1/10 of the APE. Frame-error figures above are those of the earlier 2000 s scenario (the orbital
+predictor does not depend on the attitude scenario); the full run (90 min in drag-free normal) passes
+every claim of both variants in 46 s. (Before the age tag, the receiver was
 sampled at the 0.1 s control period with its white sigmas scaled by ``sqrt(10)``: quick frame error 1.5
 urad RMS, 3.4 urad at worst, APE 0.020 mrad; full 1.7 / 5.2 urad, APE 0.029 mrad.) Not modelled for
 ``"gnss"``: the predictor starts on the true initial ``q_ON`` (the first fix is within a few urad), the
@@ -115,7 +115,7 @@ import numpy as np
 from ..design.emc import design_predictor
 from ..design.poles import spread_geometric
 from ..sim.closed_loop import ClosedLoop, Sensor
-from ..sim.requirements import ape, asd_bound, requirement_table, rpe
+from ..sim.requirements import requirement_table
 from ..symbolic.aero import aero_force_torque, atmosphere_relative_velocity
 from ..symbolic.atmosphere import altitude, density_exponential
 from ..symbolic.attitude import dcm_from_quat, quat_compose, quat_error, small_angle_error
@@ -154,11 +154,11 @@ INPUTS = ("m_B_x", "m_B_y", "m_B_z", "tau_thr_B_x", "tau_thr_B_y", "tau_thr_B_z"
 def acquired_mission(mission: goce.Config) -> goce.Config:
     """The ``goce`` scenario (normal-mode duration kept) started after separation and despin: 2 deg from
     the orbital frame at ~1 mdeg/s. Coarse pointing still checks the despin and acquires the Sun-nadir
-    frame with the torquers; the mode requests come at 4500 (fine 2), 4800 (DF prep), 5000 s (DF normal).
+    frame with the torquers; the mode requests come at 6000 (fine 2), 6300 (DF prep), 6500 s (DF normal).
     Canuto et al. (2018), Ch 12.
     """
     return replace(mission, initial_error_deg=2.0, initial_rate_deg_s=(1.15e-3, -5.7e-4, 5.7e-4),
-                   t_request_fine2=4500.0, t_request_prep=4800.0, t_request_normal=5000.0)  # fmt: skip
+                   t_request_fine2=6000.0, t_request_prep=6300.0, t_request_normal=6500.0)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -538,14 +538,8 @@ def _fly(cfg: Config) -> StudyResult:
     for s, v in tau.items():
         res.add(f"tau_{s}_max", float(np.max(np.linalg.norm(v, axis=1))), "N m", f"largest |{s} torque|")
     req = goce.requirements()
-    err, sel = arrays["err"], arrays["sel"]
-    results = [
-        ape(err[sel], req["ape"]),
-        rpe(err[sel], mc.T, 60.0, req["rpe"]),
-        asd_bound(err[sel], mc.T, req["band"], req["att_asd"], unit="rad/sqrt(Hz)"),
-        asd_bound(arrays["a_ng"][sel], mc.T, req["band"], req["accel_asd"], unit="m/s^2/sqrt(Hz)"),
-    ]
-    res.add("requirement_table", requirement_table(results), "-")
+    sel = arrays["sel"]
+    res.add("requirement_table", requirement_table(arrays["requirements"]), "-")
     mode = arrays["mode"]
     t = arrays["t"]
     for k, nm in enumerate(goce.MODES):

@@ -85,6 +85,7 @@ CLAIM = "GOCE-like mission over mass, drag, sensor-noise and initial-state uncer
 NOMINAL_ARCSEC = (goce_figure("star_tracker_noise_cross_arcsec"), goce_figure("star_tracker_noise_boresight_arcsec"))
 REQUIREMENTS = (
     "APE", "RPE", "attitude_ASD", "acceleration_ASD", "thrust_range", "dipole_range", "mode_sequence", "thrust_step",
+    "coarse_pointing",
 )  # fmt: skip
 """Requirements whose pass rates are claimed (see :func:`requirement_passes`)."""
 REPORTED: tuple[str, ...] = ()
@@ -321,8 +322,9 @@ def requirement_passes(m: dict) -> dict[str, bool]:
     """Pass/fail of each requirement of :data:`REQUIREMENTS` from the metrics of one run.
 
     Bounds: margins >= 0 (APE, RPE, ASDs), ion thrust in [1, 20] mN, dipoles <= 400 A m^2, mode sequence
-    completed and the early request refused, and the thrust step at the drag-free switch <= 2 mN (``goce``
-    claims). Canuto et al. (2018), Ch 12.
+    completed and the early request refused, the thrust step at the drag-free switch <= 2 mN, and coarse
+    pointing (despin ended below 0.3 deg/s, solar wings within 8 deg of the Sun over the last 5 min, model
+    error after the switch to fine 1 <= 10 mrad) (``goce`` claims). Canuto et al. (2018), Ch 12.
     """
     tol = 1 + 1e-9
     return {
@@ -334,6 +336,13 @@ def requirement_passes(m: dict) -> dict[str, bool]:
         "dipole_range": m["dipole_max"] <= goce_figure("torquer_dipole_max") * tol,
         "thrust_step": m["thrust_step_at_switch"] <= 2e-3,
         "mode_sequence": m["mode_sequence_completed"] == 1 and m["early_request_refused"] == 1,
+        # despin completed below 0.3 deg/s, the wings within 8 deg of the Sun, bumpless hand-over (goce claims)
+        "coarse_pointing": bool(
+            np.isfinite(m["t_despun"])
+            and m["rate_at_despin_end"] <= np.deg2rad(0.3)
+            and m["sun_error_max"] <= np.deg2rad(8.0)
+            and m["fine1_model_error_max"] <= 0.01
+        ),
     }
 
 
@@ -417,6 +426,7 @@ METRIC_UNITS = {
     "ape_att_margin": "-", "rpe_att_margin": "-", "asd_att_margin": "-", "asd_acc_margin": "-",
     "thrust_min": "N", "thrust_max": "N", "dipole_max": "A m^2", "thrust_step_at_switch": "N",
     "thrust_step_drag_offset": "N", "thrust_saturated_fraction": "-", "t_enter_df_normal": "s", "ape_during_dropout": "rad",
+    "t_despun": "s", "rate_at_despin_end": "rad/s", "sun_error_max": "rad", "fine1_model_error_max": "rad",
 }  # fmt: skip
 
 

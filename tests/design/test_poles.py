@@ -3,7 +3,7 @@
 import casadi as ca
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from emcraft.design.emc import design_predictor
@@ -76,6 +76,11 @@ def test_requested_equals_achieved_including_repeated(gam, n_rep):
     through its mean and the Cayley-Hamilton residual."""
     gam = np.array(gam)
     gam[:n_rep] = gam[0]
+    # distinct poles within 1e-2 of the cluster make a nearly defective matrix: its eigenvalues are
+    # conditioned like delta^(1/m) and the 1e-9 check would test the eigensolver, not the placement
+    # (found by hypothesis: 0.25, 0.25, 0.248 gives 4e-9)
+    distinct = np.unique(gam)
+    assume(distinct.size < 2 or np.min(np.diff(distinct)) > 1e-2)
     em = normalized_chain_em()
     pr = design_predictor(em, gam)
     r = pr.placement

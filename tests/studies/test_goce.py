@@ -44,6 +44,13 @@ def test_quick_mission(tmp_path):
     assert m["coarse_thruster_torque_max"]["value"] == 0.0
     assert m["fine1_model_error_max"]["value"] < 0.01
     assert 0 < m["ref_transfer_duration"]["value"] < m["t_enter_fine2"]["value"] - m["t_enter_fine1"]["value"]
+    # as flown (torquers + ion thrusters in the science modes): magnetic-only bounds, no cold gas there
+    assert m["flown_mode_sequence_completed"]["value"] == 1
+    assert m["flown_ape_att_value"]["value"] <= 5e-3 and m["flown_rpe_att_value"]["value"] <= 5e-4
+    assert m["flown_science_thruster_torque_max"]["value"] == 0.0
+    assert m["flown_asd_acc_ratio"]["value"] < 1.0
+    assert m["flown_ape_att_value"]["value"] > 3 * m["ape_att_value"]["value"]  # the cold gas points better
+    assert m["flown_c_vs_casadi_rel"]["value"] <= 1e-12
     c_dir = tmp_path / "generated_c"
     assert (c_dir / "goce_obc_step_io.h").exists() and (c_dir / "goce_obc_step_harness.c").exists()
     assert "GOCE_OBC_STEP_OUT_U_F_CMD" in (c_dir / "goce_obc_step_io.h").read_text()
@@ -134,3 +141,21 @@ def test_sun_geometry_is_dawn_dusk_and_the_shadow_is_cylindrical():
     u = np.r_[np.zeros(6), 1.0, 0.0, 0.0, 0.0]
     vis = [float(env.h(t, ca.DM(0, 1), u, ca.DM(0, 1), ca.DM(0, 1))[-1]) for t in (0.0, np.pi / orb["n"])]
     assert vis == [1.0, 0.0]
+
+
+def test_actuation_variant_is_checked_and_the_transfer_time_is_one_yaw_period():
+    import pytest
+
+    from emcraft.symbolic.errors import InputError
+
+    with pytest.raises(InputError, match="actuation"):
+        goce.Config(actuation="cold_gas")
+    cfg = goce.Config()
+    orb = goce.orbit(cfg)
+    A, _ = goce.linear_attitude(orb)
+    # yaw: fins 0.02 N m/rad + gravity gradient n^2 (I_y - I_x), over I_z
+    J = np.diag(goce.goce_inertia("launch"))
+    k = 0.02 + orb["n"] ** 2 * (J[1] - J[0])
+    assert abs(goce.reference_transfer_time(cfg, orb) - 2 * np.pi * np.sqrt(J[2] / k)) < 1.0  # s
+    with pytest.raises(InputError, match="ref_transfer_time"):
+        goce.reference_transfer_time(goce.Config(ref_transfer_time=-1.0), orb)
