@@ -143,6 +143,54 @@ def oscillator(name: str, f: float, T: float) -> Model:
     return Model.build(f"{name}_osc", x=x, rhs=ca.mtimes(R, x), y=x[0], outputs=[name], kind="discrete", T=float(T))
 
 
+def summed_disturbance(name: str, parts: Sequence[Model]) -> Model:
+    """Discrete disturbance model whose output is the sum of the outputs of ``parts``.
+
+    E.g. a random walk plus harmonic oscillators at orbital frequencies for a drag: the states are those
+    of the parts, stacked (names kept), the transition block diagonal, the output ``name`` the sum of
+    the parts' outputs. Every part must be a discrete, input-free model of this module's kind
+    (:func:`integrator_chain`, :func:`oscillator`) with the same period.
+
+    Parameters
+    ----------
+    name : str
+        Output name of the sum.
+    parts : sequence of Model
+        Discrete, no inputs, one output each, same ``T``.
+
+    Returns
+    -------
+    Model
+        Discrete; states of every part; one output ``name``.
+
+    Raises
+    ------
+    DesignError
+        A part that is not discrete, has inputs or several outputs, or another period.
+
+    Notes
+    -----
+    Canuto et al. (2018), Ch 4.8 and 14.2 (disturbance dynamics of the embedded model).
+    """
+    parts = list(parts)
+    if not parts:
+        raise DesignError("parts: expected at least one disturbance model to sum")
+    T = parts[0].T
+    xs, rhs, y = [], [], 0
+    for m in parts:
+        if m.kind != "discrete" or m.nu or m.nw or m.ny != 1 or abs(m.T - T) > 1e-12 * T:
+            raise DesignError(
+                f"parts: {m.name!r} must be discrete with no inputs, one output and T = {T:g} s "
+                f"(got kind {m.kind}, nu {m.nu}, nw {m.nw}, ny {m.ny}, T {m.T})"
+            )
+        sym = m.symbolic()
+        xs.append(sym["x"])
+        rhs.append(sym["rhs"])
+        y = y + sym["y"]
+    x = ca.vertcat(*xs)
+    return Model.build(f"{name}_sum", x=x, rhs=ca.vertcat(*rhs), y=y, outputs=[name], kind="discrete", T=float(T))
+
+
 # ---------------------------------------------------------------------- embedded model
 @dataclass(frozen=True, eq=False)
 class EmbeddedModel:

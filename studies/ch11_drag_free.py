@@ -7,22 +7,31 @@ frequency (30 % and 10 %), a stochastic drag whose ASD falls as ``1/f`` (``5e-7 
 proposal), the T5 ion thruster (1-20 mN, 12 uN resolution, 2.5 mN/s slew, 50 ms lag: proposal) and an
 accelerometer delivering velocity increments (white ``2e-11 m/s^2/sqrt(Hz)``, proposal) at 10 Hz.
 
-Embedded model: accumulated velocity ``v`` driven by the command and by a drag disturbance carried by a
-triple integrator chain (four states, noise on each). The orbital harmonics are not given oscillators of
-their own: at ``T = 0.1 s`` their eigenvalues are within 1.2e-4 of 1 and the embedded model would be
-numerically unobservable (``embedded_model`` rejects it, rank 5/7); over the predictor time scale they are
-drifts that the chain absorbs. The static noise estimator (4 gains) is placed by asymptotic pole
-placement, geometric spread around ``f0 = 0.08 Hz``; the control law (one pole at 0.4 Hz) cancels the predicted drag (``P``) and the one-step
-computational delay is compensated by the one-step prediction.
+Embedded model: accumulated velocity ``v`` driven by the command and by a drag disturbance carried by an
+**integrator chain plus an orbital harmonic** (:func:`emcraft.design.emc.summed_disturbance` of a random
+walk and an undamped oscillator at the orbital frequency; four states ``v_ng, dch_0, h1_c, h1_s``, noise
+on each): the random walk carries the stochastic drag (its ASD falls as ``1/f``, as the truth's), the
+oscillator the once-per-orbit drag modulation. The static noise estimator (4 gains) is placed by
+asymptotic pole placement: two poles spread around ``f0 = 0.08 Hz`` for ``v`` and the random walk, two
+at 5 and 6.5 times the orbital frequency for the oscillator (the oscillator is separable from the walk
+only over a fraction of an orbit). Richer drag models were tried: a longer chain with the oscillator
+(order 2: the characteristic-polynomial equations have no real solution for these poles; order 3: the
+embedded model is numerically unobservable, rank 5/6 at 3e-15, the chain and the oscillator are within
+1.2e-4 of each other per 0.1 s step) and the oscillators at 1x and 2x the orbital frequency (rank 5/6);
+the 2x harmonic (10 % of the drag in the truth) is left to the random walk. The control law (one pole
+at 0.4 Hz) cancels the predicted drag (``P``) and the one-step computational delay is compensated by
+the one-step prediction. (Before the harmonic, a triple chain with no oscillator: stability margin
+0.89, performance margin 18.8 dB, ASD ratio 0.14; ``Config(chain_order=3, harmonics=())``.)
 
 Claims (full run: one orbit; quick: 40 min):
 
-- the stability inequality of the whole loop holds for the neglected thruster lag with margin >= 0.5;
+- the stability inequality of the whole loop holds for the neglected thruster lag with margin >= 0.5
+  (0.95);
 - the performance inequality (drag through ``S``, accelerometer noise through ``V``, predicted) holds on
-  5-100 mHz against the GOCE requirement 0.025 um/s^2/sqrt(Hz);
+  5-100 mHz against the GOCE requirement 0.025 um/s^2/sqrt(Hz) (margin 15.1 dB);
 - the simulated residual non-gravitational acceleration ASD (log-binned Welch) stays below
-  0.025 um/s^2/sqrt(Hz) over 5-100 mHz (``emcraft.sim.requirements.asd_bound``);
-- the thrust stays within 1-20 mN and the slew within 2.5 mN/s; the fused compiled run equals the stepped
+  0.025 um/s^2/sqrt(Hz) over 5-100 mHz (``emcraft.sim.requirements.asd_bound``; worst ratio 0.20);
+- the thrust stays within 1-20 mN (2.9-6.2 mN) and the slew within 2.5 mN/s; the fused compiled run equals the stepped
   run (1e-9 relative on the residual acceleration over the first 200 s).
 """
 
@@ -40,6 +49,8 @@ from ..design.emc import (
     embedded_model,
     integrator_chain,
     nominal_plant,
+    oscillator,
+    summed_disturbance,
 )
 from ..design.inequalities import lag_uncertainty, performance_inequality, stability_inequality
 from ..design.poles import spread_geometric
@@ -87,6 +98,11 @@ class Config:
         Thrust resolution [N].
     chain_order : int
         Order of the drag integrator chain of the embedded model.
+    harmonics : tuple of int
+        Multiples of the orbital frequency whose undamped oscillators join the chain in the drag model
+        (:func:`emcraft.design.emc.summed_disturbance`); ``()``: the chain alone.
+    harmonic_pole_ratio : float
+        Prediction-error poles of each oscillator at ``ratio x`` and ``1.3 ratio x`` its frequency.
     f0_pred, alpha_pred : float
         Predictor spread centre [Hz] and ratio.
     f_ctrl : float
@@ -115,7 +131,9 @@ class Config:
     slew_max: float = goce("ion_thrust_slew_mN_per_s") * 1e-3
     thrust_range: tuple[float, float] = tuple(v * 1e-3 for v in goce("ion_thrust_range_mN"))
     resolution: float = goce("ion_thrust_resolution_uN") * 1e-6
-    chain_order: int = 3
+    chain_order: int = 1
+    harmonics: tuple[int, ...] = (1,)
+    harmonic_pole_ratio: float = 5.0
     f0_pred: float = 0.08
     alpha_pred: float = 1.6
     f_ctrl: float = 0.4
@@ -150,22 +168,37 @@ def design(cfg: Config, orb: dict) -> dict:
     Canuto et al. (2018), Ch 11.2; Canuto, Automatica 44(7) 2008.
     """
     T = cfg.T
-    # At T = 0.1 s the orbital oscillators' eigenvalues exp(+-j 2 pi f_orb T) are 1.2e-4 from 1: with a
-    # chain they make the observability matrix numerically singular (rank 5/7 at 4e-15). Over the
-    # predictor time scale (~10 s) the orbital harmonics are drifts, so a triple chain carries them.
+    # drag model: random walk + orbital harmonic (module docstring: longer chains with the oscillator
+    # are numerically unobservable or unplaceable at T = 0.1 s, the oscillator being 1.2e-4 from 1)
+    chain = integrator_chain("dch", cfg.chain_order, T)
+    f_orb = orb["n"] / (2 * np.pi)
+    oscs = [oscillator(f"h{k}", k * f_orb, T) for k in cfg.harmonics]
+    dist = summed_disturbance("dch", [chain, *oscs]) if oscs else chain
     em = embedded_model(
         drag_free_controllable(cfg.mass),
         T,
-        disturbances=[integrator_chain("dch", cfg.chain_order, T)],
+        disturbances=[dist],
         into={"d_chain": "dch"},
-        noise=["v_ng"] + [f"dch_{k}" for k in range(cfg.chain_order)],
+        noise=["v_ng"] + list(dist.states),
     )
-    pr = design_predictor(em, f=spread_geometric(cfg.f0_pred, cfg.alpha_pred, em.nx))
+    f = list(spread_geometric(cfg.f0_pred, cfg.alpha_pred, 1 + cfg.chain_order))
+    for k in cfg.harmonics:  # the oscillator poles: slow, a few times their own frequency
+        f += [cfg.harmonic_pole_ratio * k * f_orb * r for r in (1.0, 1.3)]
+    pr = design_predictor(em, f=f)
     law = design_control_law(em, f=[cfg.f_ctrl])
     x_hat0 = np.zeros(em.nx)
     x_hat0[em.states.index("dch_0")] = -orb["drag_mean"] / cfg.mass
     ctrl = assemble_controller(pr, law, None, name="dragfree", x_hat0=x_hat0, u0=[orb["drag_mean"]])
     return {"em": em, "predictor": pr, "law": law, "controller": ctrl}
+
+
+def drag_estimate_states(ctrl) -> list[str]:
+    """Names of the predictor states of ``ctrl`` (from :func:`design`) whose sum is the predicted drag
+    acceleration [m/s^2]: the chain's ``dch_0_hat`` and each oscillator's ``h{k}_c_hat``.
+
+    Canuto et al. (2018), Ch 11.2.
+    """
+    return [n for n in ctrl.states if n == "dch_0_hat" or (n.startswith("h") and n.endswith("_c_hat"))]
 
 
 def loop(cfg: Config, orb: dict, ctrl) -> ClosedLoop:

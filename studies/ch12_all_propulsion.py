@@ -352,8 +352,10 @@ def design(cfg: Config) -> dict:
     orb = drag_free_orbit(dfc)
     des, ver, alloc = layout_design(cfg)
     along = drag_free_design(dfc, orb)
-    lat_cfg = dataclasses.replace(dfc, f0_pred=cfg.f0_pred_lat, f_ctrl=cfg.f_ctrl_lat)
-    lateral = {c: drag_free_design(lat_cfg, {"drag_mean": 0.0}) for c in LATERAL}
+    # lateral: the stochastic cross-track acceleration has no mean and no modelled orbital harmonic, a
+    # triple chain carries it
+    lat_cfg = dataclasses.replace(dfc, f0_pred=cfg.f0_pred_lat, f_ctrl=cfg.f_ctrl_lat, chain_order=3, harmonics=())
+    lateral = {c: drag_free_design(lat_cfg, {"drag_mean": 0.0, "n": orb["n"]}) for c in LATERAL}
     k = attitude_stiffness(cfg, orb, des.layout.B)
     J = np.diag(goce_inertia(cfg.inertia_epoch))
     nd = cfg.chain_order_att

@@ -845,7 +845,9 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     # before drag-free normal: the nominal thrust, then (preparatory mode) the predicted drag fed forward,
     # so that the loop closes on a thrust that already matches the drag at any drag level
     F_nom = orb["drag_mean"]
-    F_ff = -goce("mass_launch") * zdf[df_ctrl.states.index("dch_0_hat")]
+    # the predicted drag: the output of the embedded drag model (random walk + orbital harmonic)
+    d_drag = sum(zdf[df_ctrl.states.index(n)] for n in df.drag_estimate_states(df_ctrl))
+    F_ff = -goce("mass_launch") * d_drag
     lo_, hi_ = df.Config().thrust_range
     F_ff = ca.fmin(ca.fmax(F_ff, lo_), hi_)
     F_cmd = flags[4] * F_law[0] + flags[3] * F_ff + (1 - flags[3] - flags[4]) * F_nom
