@@ -203,3 +203,29 @@ def test_kalman_gains_as_emc_noise_estimator():
     ev = np.linalg.eigvals(pr.error_matrices()[0])
     assert np.allclose(np.sort_complex(ev), np.sort_complex(E), atol=1e-10)
     assert np.allclose(pr.L, L, rtol=1e-9)
+
+
+def test_summed_disturbance_random_walk_plus_orbital_harmonic():
+    """Block-diagonal transition, summed output; the drag-free embedded model built on it is observable
+    and its predictor places the requested eigenvalues (random walk + 1x orbital harmonic at T = 0.1 s)."""
+    from emcraft.design.emc import design_predictor, embedded_model, integrator_chain, oscillator, summed_disturbance
+    from emcraft.symbolic.dragfree import drag_free_controllable
+
+    T, f_orb = 0.1, 1.86e-4
+    d = summed_disturbance("dch", [integrator_chain("dch", 1, T), oscillator("h1", f_orb, T)])
+    assert d.states == ("dch_0", "h1_c", "h1_s") and d.outputs == ("dch",)
+    x = np.array([1e-6, 2e-7, -3e-7])
+    xn = np.asarray(d.F(0.0, x, ca.DM(0, 1), ca.DM(0, 1), ca.DM(0, 1))).ravel()
+    th = 2 * np.pi * f_orb * T
+    np.testing.assert_allclose(xn, [1e-6, 2e-7 * np.cos(th) - 3e-7 * np.sin(th), -2e-7 * np.sin(th) - 3e-7 * np.cos(th)],
+                               rtol=0, atol=1e-21)  # fmt: skip
+    assert float(d.h(0.0, x, ca.DM(0, 1), ca.DM(0, 1), ca.DM(0, 1))) == pytest.approx(1.2e-6, abs=1e-20)
+    em = embedded_model(drag_free_controllable(1000.0), T, disturbances=[d], into={"d_chain": "dch"},
+                        noise=["v_ng", "dch_0", "h1_c", "h1_s"])  # fmt: skip
+    f = [0.06, 0.1, 5 * f_orb, 6.5 * f_orb]
+    pr = design_predictor(em, f=f)
+    assert pr.placement.eig_error < 1e-9
+    with pytest.raises(DesignError, match="parts"):
+        summed_disturbance("d", [integrator_chain("a", 1, T), integrator_chain("b", 1, 2 * T)])
+    with pytest.raises(DesignError, match="at least one"):
+        summed_disturbance("d", [])
