@@ -70,7 +70,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..symbolic.arrays import check_finite
+from ..symbolic.arrays import check_finite, period_ratio
 from ..symbolic.codegen import compile_function
 from ..symbolic.controller import Controller
 from ..symbolic.errors import InputError, ModelError, NonFiniteError, ShapeError
@@ -90,16 +90,7 @@ def _rows(v, a: int, b: int):
 
 def _ratio(name: str, period: float, base: float) -> int:
     """Integer ratio ``period / base``; anything else raises :class:`ModelError`."""
-    if not np.isfinite(period) or period <= 0:
-        raise ModelError(f"{name}: expected a sampling period > 0 [s], got {period}")
-    r = period / base
-    k = int(round(r))
-    if k < 1 or abs(r - k) > _REL_TOL * max(1.0, r):
-        raise ModelError(
-            f"{name}: period {period:g} s is not an integer multiple of the base period T = {base:g} s "
-            f"(ratio {r:.9g}); choose periods that are multiples of T or pass a smaller T"
-        )
-    return k
+    return period_ratio(name, period, base, "the base period T", _REL_TOL)
 
 
 # ---------------------------------------------------------------------- components

@@ -9,8 +9,9 @@ The onboard step (one CasADi Function, exported to C) holds:
   driven by the torque actually produced, gyroscopic term included, multiplicative correction, gains of
   the per-axis asymptotic pole placement at 10 mHz), three per-axis attitude predictors for fine
   pointing (axis inertia double integrator + torque disturbance, asymptotic pole placement, three gain
-  sets), and the along-track drag-free predictor of ``ch11-drag-free``. Logic variables (one flag per
-  mode, :mod:`emcraft.symbolic.modes`, plus ``despun`` inside coarse pointing) switch the measurements
+  sets), and the along-track drag-free predictor of ``ch11-drag-free`` (drag: random walk + orbital
+  harmonic). Logic variables (one flag per mode, :mod:`emcraft.symbolic.modes`, plus ``despun`` inside
+  coarse pointing) switch the measurements
   (coarse Earth/Sun sensor in mode 1, star tracker after), the gains and the laws. A star-tracker
   dropout (``st_valid = 0``) or an eclipse in coarse pointing (no Sun for the coarse sensor) makes the
   predictor coast and raises a flag;
@@ -74,7 +75,7 @@ values full / quick (seed 12):
 - ECSS requirements in drag-free normal mode (bounds are proposals in ``studies/data/goce.json``):
   attitude APE and RPE (60 s windows, 99.7 %), attitude-error ASD on 5-100 mHz, residual
   non-gravitational acceleration ASD below 0.025 um/s^2/sqrt(Hz) on 5-100 mHz (APE 0.090 / 0.078 mrad of
-  0.5, RPE 0.007 / 0.006 mrad of 0.05, attitude ASD ratio 0.42 / 0.42, acceleration ASD ratio 0.14 / 0.14);
+  0.5, RPE 0.007 / 0.006 mrad of 0.05, attitude ASD ratio 0.42 / 0.42, acceleration ASD ratio 0.23 / 0.25);
 - the stability inequalities hold: drag-free loop with the thruster lag (margin >= 0.5), each attitude
   axis with a 50 ms residual latency and a 10 % inertia error (margin >= 0.3); the drag-free
   performance inequality holds on 5-100 mHz;
@@ -86,7 +87,7 @@ values full / quick (seed 12):
   difference <= 1e-12);
 - as flown (``flown_``): the mode sequence is completed; in drag-free normal mode APE and RPE 60 s within
   the magnetic-only proposals 5 and 0.5 mrad (full 3.3 / 0.22 mrad, quick 0.97 / 0.15 mrad), the residual
-  acceleration ASD below 0.025 um/s^2/sqrt(Hz) (ratio 0.14 full and quick), no cold-gas torque in fine 2 and
+  acceleration ASD below 0.025 um/s^2/sqrt(Hz) (ratio 0.23 / 0.25), no cold-gas torque in fine 2 and
   the drag-free modes, dipoles within 400 A m^2, thrust within 1-20 mN, its generated C equal to its
   CasADi step. Not claimed: the attitude-error ASD proposal of 100 urad/sqrt(Hz) is NOT met with the
   torquers only (14 / 8.3 x at the 5 mHz end of the band, yaw; the requirement table reports it as
@@ -1266,6 +1267,17 @@ def check(result: StudyResult) -> list:
         claim("thrust step at the drag-free switch", result["thrust_step_at_switch"], "<=", 2e-3, "N"),
         holds("coasting flag raised exactly during the star-tracker dropout", result["coasting_flag_in_dropout"] == 1),
         claim("attitude error during the dropout", result["ape_during_dropout"], "<=", requirements()["ape"], "rad"),
+        *coarse_claims(result),
+        claim("generated C vs CasADi step over the whole run", result["c_vs_casadi_rel"], "<=", 1e-12, "-"),
+        holds("valgrind clean on 2000 steps", result["valgrind_clean"] == 1),
+    ] + (_check_flown(result) if "flown_ape_att_value" in result.metrics else [])
+
+
+def coarse_claims(result: StudyResult) -> list:
+    """Claims of coarse pointing (despin, Sun pointing, torquers only, bumpless hand-over), from the
+    :func:`coarse_metrics` of a run; shared with ``goce-full-truth``. Canuto et al. (2018), Ch 12.
+    """
+    return [
         holds("despin completed in coarse pointing (B-dot, torquers only)", np.isfinite(result["t_despun"])),
         claim("body rate at the end of the despin", result["rate_at_despin_end"], "<=", 0.3 * DEG, "rad/s"),
         claim(
@@ -1283,9 +1295,7 @@ def check(result: StudyResult) -> list:
             0.01,
             "rad",
         ),  # fmt: skip
-        claim("generated C vs CasADi step over the whole run", result["c_vs_casadi_rel"], "<=", 1e-12, "-"),
-        holds("valgrind clean on 2000 steps", result["valgrind_clean"] == 1),
-    ] + (_check_flown(result) if "flown_ape_att_value" in result.metrics else [])
+    ]
 
 
 def _check_flown(result: StudyResult) -> list:

@@ -42,13 +42,15 @@ flown unchanged: no re-tuning was needed against this truth.
 - the mode sequence coarse -> fine 1 -> fine 2 -> DF prep -> DF normal is completed (fine 1 at 3204 s,
   the reference transfer to the orbital frame over 2162 s, then the requests) and the early drag-free request refused; the coasting flag is raised exactly during
   the 30 s star-tracker dropout;
-- coarse pointing with the torquers only (no cold-gas torque commanded): over its last 5 min the solar
-  wings' normal is within 8 deg of the Sun (6.9 deg);
+- coarse pointing as ``goce`` claims it (:func:`emcraft.studies.goce.coarse_claims`: despin ended below
+  0.3 deg/s, no cold-gas torque, model error after the switch to fine 1 below 10 mrad: 4.8 mrad); over
+  its last 5 min the solar wings' normal is within 8 deg of the Sun (6.9 deg);
 - in drag-free normal mode (quick, seed 12): APE 0.027 mrad (bound 0.5), RPE 60 s 0.006 mrad (bound
   0.05), attitude-error ASD 0.24 of the 100 urad/sqrt(Hz) mask on 5-100 mHz; full run: APE 0.027 mrad,
   RPE 0.006 mrad, ASD ratio 0.40;
-- residual along-track acceleration ASD on 5-100 mHz: 0.24 of 0.025 um/s^2/sqrt(Hz) in quick mode, 0.31
-  in the full run;
+- residual along-track acceleration ASD on 5-100 mHz: 0.40 of 0.025 um/s^2/sqrt(Hz) in quick mode, 0.47
+  in the full run (drag model of ``ch11``: random walk + orbital harmonic; 0.24 / 0.31 with the former
+  triple chain);
 - ion thrust 2.7-5.7 mN in quick mode (2.5-6.3 mN full, following the panel drag), always within 1-20 mN;
   dipoles up to 400 A m^2 (saturated in coarse pointing), within the limit;
 - the truth is exercised: the panel drag varies by a factor 3.0-3.2 (claim: more than 20 %) along the run
@@ -78,7 +80,7 @@ frame by ``n * 0.45 s = 0.53 mrad`` in pitch on average and the APE is 0.54 mrad
 (quick, seed 12). The quick ``"gnss"`` variant is flown by every quick and full run
 (``Config.compare_gnss``; metrics and claims prefixed ``gnss_``) and the ``goce`` requirements hold against
 the TRUE orbital frame (quick, seed 12): APE 0.030 mrad, RPE 60 s 0.007 mrad, attitude ASD ratio 0.27,
-residual acceleration ASD ratio 0.29 (full: 0.029 mrad, 0.006 mrad, 0.40, 0.31), mode sequence completed, early request refused, coasting flag exactly
+residual acceleration ASD ratio 0.44 (full: 0.029 mrad, 0.006 mrad, 0.40, 0.48), mode sequence completed, early request refused, coasting flag exactly
 in the dropout, a correction on 10 % of the control steps and the held fix at most 0.9 s old (values of
 the acquired scenario above; with the earlier 2000 s scenario, quick seeds 1-3: APE 0.020-0.026 mrad).
 The predicted orbital frame is off the true one by 1.6 urad RMS (x 0.42, y 0.97, z 1.23 urad) and 3.9 urad at
@@ -619,14 +621,7 @@ def _check(result: StudyResult, p: str) -> list:
         claim("dipole within 400 A m^2", result["dipole_max"], "<=", 400.0 * (1 + 1e-9), "A m^2"),
         holds("coasting flag raised exactly during the star-tracker dropout", result["coasting_flag_in_dropout"] == 1),
         claim("panel drag variation (max/min - 1)", result["drag_variation"], ">=", 0.2, "-"),
-        claim(
-            "solar wings' normal from the Sun, last 5 min of coarse pointing (torquers only)",
-            result["sun_error_max"],
-            "<=",
-            8 * DEG,
-            "rad",
-        ),  # fmt: skip
-        claim("cold-gas torque commanded in coarse pointing", result["coarse_thruster_torque_max"], "<=", 0.0, "N m"),
+        *goce.coarse_claims(result),
     ]
 
 

@@ -17,7 +17,12 @@ figures, against a truth drawn from the uncertainty class:
 - **sensor noise**: star-tracker cross-boresight and boresight sigmas LogUniform(0.7, 1.5) x nominal
   (2 / 15 arcsec), accelerometer white noise LogUniform(0.7, 1.5) x nominal (2e-11 m/s^2/sqrt(Hz));
 - **initial conditions**: attitude error a rotation about a uniformly random axis by Uniform(0.5, 3) deg
-  (the predictor starts from it, as in ``goce``), rate Normal(0, 2e-5 rad/s) per axis;
+  (the predictor starts from it), rate Normal(0, 2e-5 rad/s) per axis: the campaign starts after the
+  despin (which then ends after its 300 s calm time) and covers the Sun acquisition, the transfer to the
+  orbital frame, fine pointing and drag-free. Random separation conditions (any attitude, 0.35-0.7 deg/s)
+  were tried on the quick schedule: 5 of 8 runs had not entered fine pointing 1 by the time-scheduled
+  requests (torquer-only acquisition takes 0.5 to over 1.5 orbits); such a campaign needs event-driven
+  requests instead of a time schedule (not done);
 - the noise seed of every run (``run_campaign``: run ``k`` depends only on the campaign seed and ``k``).
 
 The noise levels enter as truth/sensor *parameters* (a unit-noise scaler in front of the drag driver and
@@ -28,7 +33,8 @@ inside the worker; the store keeps 1 s summaries and the spectra.
 
 Claims (full: 50 runs; quick: 8 runs; pass rates count failed runs as failures): no failed run; every
 requirement (APE, RPE, attitude ASD, residual acceleration ASD, ion thrust within 1-20 mN, dipoles
-within 400 A m^2, the mode sequence completed with the early request refused) met in >= 95 % of the
+within 400 A m^2, the mode sequence completed with the early request refused, coarse pointing as
+``goce`` claims it) met in >= 95 % of the
 runs, and all of them in the same run in >= 95 % of the runs. The one-sided 95 % Clopper-Pearson lower
 bound of the all-requirements rate is reported next to it: with 8/8 it is only 0.69, with 50/50 0.94.
 

@@ -178,4 +178,49 @@ def dual(*in_shapes: tuple[int, ...], out: tuple[int, ...] | Sequence[tuple[int,
     return deco
 
 
-__all__ = ["is_casadi", "is_symbolic", "check_finite", "as_batch", "dual", "CASADI_TYPES"]
+def period_ratio(
+    name: str, period: float, base: float, base_name: str = "the base period T", rel_tol: float = 1e-9
+) -> int:
+    """Integer ratio ``period / base`` of two sampling periods (multi-rate loops and predictors).
+
+    Parameters
+    ----------
+    name : str
+        Argument name of ``period`` (in the message).
+    period, base : float
+        Periods [s], positive.
+    base_name : str
+        How the message names ``base``.
+    rel_tol : float
+        Relative tolerance on the ratio being an integer.
+
+    Returns
+    -------
+    int
+        ``k >= 1`` with ``period = k base``.
+
+    Raises
+    ------
+    ModelError
+        A non-positive or non-finite period, or a ratio that is not an integer >= 1.
+
+    Notes
+    -----
+    Canuto et al. (2018), Ch 8.2 (sampled sensors) and Ch 14 (multi-rate EMC).
+    """
+    from .errors import ModelError
+
+    for nm, v in ((name, period), (base_name, base)):
+        if not np.isfinite(v) or v <= 0:
+            raise ModelError(f"{nm}: expected a period > 0 [s], got {v}")
+    r = period / base
+    k = int(round(r))
+    if k < 1 or abs(r - k) > rel_tol * max(1.0, r):
+        raise ModelError(
+            f"{name}: period {period:g} s is not an integer multiple of {base_name} = {base:g} s "
+            f"(ratio {r:.9g}); choose periods that are multiples of it"
+        )
+    return k
+
+
+__all__ = ["is_casadi", "is_symbolic", "check_finite", "as_batch", "dual", "period_ratio", "CASADI_TYPES"]

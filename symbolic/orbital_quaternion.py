@@ -29,7 +29,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .arrays import check_finite
+from .arrays import check_finite, period_ratio
 from .attitude import quat_compose, quat_from_rotvec, small_angle_error
 from .controller import Controller
 from .errors import ModelError
@@ -92,17 +92,7 @@ def multirate_gains(gains, T: float, fix_period: float) -> np.ndarray:
 
 
 def _fix_ratio(T: float, fix_period: float) -> int:
-    for nm, v in (("T", T), ("fix_period", fix_period)):
-        if not np.isfinite(v) or v <= 0:
-            raise ModelError(f"{nm}: expected a period > 0 [s], got {v}")
-    r = fix_period / T
-    k = int(round(r))
-    if k < 1 or abs(r - k) > _REL_TOL * max(1.0, r):
-        raise ModelError(
-            f"fix_period: {fix_period:g} s is not an integer multiple of the predictor period T = {T:g} s "
-            f"(ratio {r:.9g}); choose a fix period k T"
-        )
-    return k
+    return period_ratio("fix_period", fix_period, T, "the predictor period T", _REL_TOL)
 
 
 def orbital_quaternion_predictor(

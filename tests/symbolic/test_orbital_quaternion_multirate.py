@@ -27,11 +27,13 @@ def test_multirate_gains_keep_the_fix_period_eigenvalues():
         assert np.max(np.abs(got.imag)) < 1e-8
         assert 0.95 < Lp[0] / L_FIX[0] < 1.0  # l0 slightly lowered: the rate gain acts k - 1 ticks longer
     np.testing.assert_allclose(multirate_gains(L_FIX, 1.0, 1.0), L_FIX, rtol=1e-9)
-    with pytest.raises(ModelError, match=r"fix_period: 1.05 s is not an integer multiple of the predictor period"):
+    with pytest.raises(
+        ModelError, match=r"fix_period: period 1.05 s is not an integer multiple of the predictor period"
+    ):
         multirate_gains(L_FIX, 0.1, 1.05)
     with pytest.raises(ModelError, match="gains"):
         multirate_gains([1.0, 2.0], 0.1, 1.0)
-    with pytest.raises(ModelError, match="fix_period: 1.05 s"):
+    with pytest.raises(ModelError, match="fix_period: period 1.05 s"):
         orbital_quaternion_predictor(L_FIX, 0.1, [1, 0, 0, 0], [0, 0, 0], fix_period=1.05)
 
 
