@@ -43,10 +43,11 @@ drag predictor's estimate forward in the preparatory mode, so the transfer is bu
 (quick campaign: worst step 12 uN). Before that change the thrust before the switch was the nominal
 mean drag and the step grew with the drag offset (33/50 full runs within 2 mN, worst 4.5 mN).
 
-Measured (quick, 8 runs): 8/8 meet every claimed requirement; worst margins APE 0.82, RPE 0.83,
-attitude ASD 0.40, acceleration ASD 0.81. Full campaign (50 runs, 56 s on 2 workers): 50/50 (lower
-bound 0.94); worst margins APE 0.84, RPE 0.77, attitude ASD 0.25 (the tightest), acceleration ASD 0.71;
-ion thrust 1.7-10.0 mN (numbers measured before the feed-forward change, except the thrust step).
+Measured (quick, 8 runs): 8/8 meet every claimed requirement; worst margins APE 0.84, RPE 0.82,
+attitude ASD 0.34, acceleration ASD 0.68. Full campaign (50 runs, 23 200 s each): 50/50 (lower bound
+0.94); worst margins APE 0.82, RPE 0.77, attitude ASD 0.27 (the tightest), acceleration ASD 0.63; ion
+thrust 1.9-9.3 mN; coarse pointing: Sun within 6.7 deg at worst, model error after the switch to fine 1
+5.8 mrad at worst.
 """
 
 from __future__ import annotations
