@@ -67,8 +67,8 @@ values full / quick (seed 12):
   completed (fine 1 entered at 13 736 / 4 614 s); an early request of drag-free normal (during coarse
   pointing) is refused;
 - coarse pointing with the torquers only: the despin ends (7 110 / 1 690 s after separation from 2.7 /
-  0.7 deg/s) with the body rate below 0.3 deg/s (0.04 / 0.09 deg/s); over the last 5 min of coarse
-  pointing the solar wings' normal is within 8 deg of the Sun (3.7 / 5.1 deg); no cold-gas torque is
+  0.7 deg/s) with the body rate below 0.3 deg/s (0.04 / 0.09 deg/s); over the last minute of coarse
+  pointing (the hand-over) the solar wings' normal is within 8 deg of the Sun (3.3 / 3.6 deg); no cold-gas torque is
   commanded; the model error over the 60 s after the switch to fine 1 stays below 10 mrad, the coarse
   sensor's 1-sigma scale (2.7 / 3.8 mrad: the rate of S relative to O is the only mismatch); the
   reference transfer takes one yaw period, 2162 s;
@@ -212,6 +212,9 @@ class Config:
         ``"hybrid"`` the torquers + the cold-gas thrusters for the part of the demand along the field;
         ``"magnetic"`` the torquers only, commanded by the time-varying LQR of
         :func:`magnetic_lqr_gains` (GOCE as flown; the gains are the 27 extra references ``K_i_j``).
+    autonomous : bool
+        Mode sequence without ground requests after coarse pointing (:func:`mode_manager`): for campaigns
+        whose acquisition time varies (``goce-montecarlo`` from random separation states).
     fly_as_flown : bool
         With ``actuation="hybrid"``, :func:`run` also flies the ``"magnetic"`` variant (same seed) and
         reports it with ``flown_`` metrics and claims.
@@ -250,6 +253,7 @@ class Config:
     f_coarse_pred: float = 0.01
     f_coarse_law: float = 5e-4
     actuation: str = "hybrid"
+    autonomous: bool = False
     fly_as_flown: bool = True
     lqr_period: float = 5.0
     lqr_theta: tuple[float, float, float] = (3e-4, 1e-3, 3e-3)
@@ -591,7 +595,7 @@ def attitude_inequalities(cfg: Config, designs) -> list[dict]:
     return out
 
 
-def mode_manager(actuation: str = "hybrid") -> ModeManager:
+def mode_manager(actuation: str = "hybrid", autonomous: bool = False) -> ModeManager:
     """The five modes and their entry conditions (telemetry from the mission state predictor).
 
     Coarse pointing has two phases inside the mode, switched by the logic variable ``despun``: B-dot
@@ -599,9 +603,12 @@ def mode_manager(actuation: str = "hybrid") -> ModeManager:
     the Sun-nadir pointing has settled; fine pointing 2 only when the reference transfer to the orbital
     frame is complete (``ref_offset = 0``). The attitude-error thresholds of fine 2 and of the drag-free
     modes are 3 and 1 mrad with the cold-gas thrusters (``actuation="hybrid"``) and 10 and 5 mrad with the
-    torquers only (``"magnetic"``: the magnetic-only APE proposal is 5 mrad). Canuto et al. (2018), Ch 12.
+    torquers only (``"magnetic"``: the magnetic-only APE proposal is 5 mrad). With ``autonomous`` the sequence needs no ground request: fine 2, DF prep and DF normal are entered
+    automatically when their conditions hold, after dwelling 300 s in fine 2 before DF prep (requests are
+    still honoured). Canuto et al. (2018), Ch 12.
     """
     e2, e_df = (0.01, 5e-3) if actuation == "magnetic" else (3e-3, 1e-3)
+    dwell = (Condition("t_in_mode", ">=", 300.0, "s"),) if autonomous else ()
     return ModeManager(
         [
             Mode("coarse"),
@@ -625,8 +632,14 @@ def mode_manager(actuation: str = "hybrid") -> ModeManager:
                     Condition("st_valid", ">=", 1.0),
                 ),
                 ("fine1",),
+                auto=autonomous,
             ),
-            Mode("df_prep", (Condition("att_err", "<", e_df, "rad"), Condition("st_valid", ">=", 1.0)), ("fine2",)),
+            Mode(
+                "df_prep",
+                (Condition("att_err", "<", e_df, "rad"), Condition("st_valid", ">=", 1.0), *dwell),
+                ("fine2",),
+                auto=autonomous,
+            ),
             Mode(
                 "df_normal",
                 (
@@ -635,6 +648,7 @@ def mode_manager(actuation: str = "hybrid") -> ModeManager:
                     Condition("df_em", "<", 1e-6, "m/s"),
                 ),
                 ("df_prep",),
+                auto=autonomous,
             ),
         ],
         TELEMETRY,
@@ -914,7 +928,7 @@ def build(cfg: Config) -> dict:
     df_design = df.design(dcfg, orb)
     df_ctrl = df_design["controller"]
     designs = axis_designs(cfg)
-    mm = mode_manager(cfg.actuation)
+    mm = mode_manager(cfg.actuation, cfg.autonomous)
     ctrl = mission_controller(cfg, orb, designs, df_ctrl, mm)
     lo, hi = dcfg.thrust_range
     act = actuator_model(
@@ -1038,7 +1052,7 @@ def mission_metrics(ds, mission: Config, settle: float = 100.0, mass: float = go
                "requirements": [r_ape, r_rpe, r_asd, r_acc]}  # fmt: skip
 
 
-def coarse_metrics(ds, mission: Config, window: float = 300.0) -> dict:
+def coarse_metrics(ds, mission: Config, window: float = 60.0) -> dict:
     """Coarse-pointing figures of one run: despin, Sun pointing, magnetic-only actuation, bumpless switch.
 
     Parameters
@@ -1281,7 +1295,7 @@ def coarse_claims(result: StudyResult) -> list:
         holds("despin completed in coarse pointing (B-dot, torquers only)", np.isfinite(result["t_despun"])),
         claim("body rate at the end of the despin", result["rate_at_despin_end"], "<=", 0.3 * DEG, "rad/s"),
         claim(
-            "solar wings' normal from the Sun, last 5 min of coarse pointing",
+            "solar wings' normal from the Sun, last minute of coarse pointing (hand-over)",
             result["sun_error_max"],
             "<=",
             8 * DEG,

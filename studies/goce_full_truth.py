@@ -44,7 +44,7 @@ flown unchanged: no re-tuning was needed against this truth.
   the 30 s star-tracker dropout;
 - coarse pointing as ``goce`` claims it (:func:`emcraft.studies.goce.coarse_claims`: despin ended below
   0.3 deg/s, no cold-gas torque, model error after the switch to fine 1 below 10 mrad: 4.8 mrad); over
-  its last 5 min the solar wings' normal is within 8 deg of the Sun (6.9 deg);
+  its last minute the solar wings' normal is within 8 deg of the Sun (3.7 deg);
 - in drag-free normal mode (quick, seed 12): APE 0.027 mrad (bound 0.5), RPE 60 s 0.006 mrad (bound
   0.05), attitude-error ASD 0.24 of the 100 urad/sqrt(Hz) mask on 5-100 mHz; full run: APE 0.027 mrad,
   RPE 0.006 mrad, ASD ratio 0.40;
