@@ -47,7 +47,7 @@ def test_quick_campaign_and_resume(tmp_path):
         for name, v in before[k]["metrics"].items():
             assert after[k]["metrics"][name] == pytest.approx(v, rel=1e-12, abs=1e-15), name
     # a store of another scenario is refused
-    with pytest.raises(Exception, match="different name"):
+    with pytest.raises(Exception, match="different (name|uncertainty)"):
         gm.campaign(dataclasses.replace(cfg, scenario="full"), store, progress=False)
 
 
