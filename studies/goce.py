@@ -122,9 +122,9 @@ from ..design.poles import spread_geometric
 from ..design.sensitivity import frequency_grid, loop_sensitivity
 from ..sim.closed_loop import ClosedLoop, Sensor, actuator_model, white_noise_sensor
 from ..sim.requirements import ape, asd_bound, requirement_table, rpe
-from ..symbolic.attitude import small_angle_error
+from ..symbolic.attitude import dcm_from_quat, small_angle_error
 from ..symbolic.codegen import export_controller, run_harness
-from ..symbolic.constants import DEG, OMEGA_EARTH
+from ..symbolic.constants import DEG, OMEGA_EARTH, R_EARTH
 from ..symbolic.controller import Controller
 from ..symbolic.dragfree import drag_free_truth, velocity_accumulator
 from ..symbolic.errors import InputError
@@ -345,9 +345,6 @@ def magnetic_environment(
     u_arg = n * t
     r_N = a * ca.vertcat(ca.cos(u_arg), ca.sin(u_arg) * np.cos(inc), ca.sin(u_arg) * np.sin(inc))
     v_N = a * n * ca.vertcat(-ca.sin(u_arg), ca.cos(u_arg) * np.cos(inc), ca.cos(u_arg) * np.sin(inc))
-    from ..symbolic.attitude import dcm_from_quat
-    from ..symbolic.constants import R_EARTH
-
     D_EN = dcm_EN(OMEGA_EARTH * t)
     B_N = ca.mtimes(D_EN.T, dipole_field(ca.mtimes(D_EN, r_N), ca.DM(igrf_dipole(2020.0))))
 
@@ -374,8 +371,6 @@ def truth(cfg: Config, orb: dict) -> Model:
 
     Canuto et al. (2018), Ch 12.
     """
-    from ..symbolic.constants import R_EARTH
-
     a = R_EARTH + goce("mean_altitude_km") * 1e3
     body = orbital_attitude_model(goce_inertia("launch"), orbit_rate=orb["n"], name="goce_attitude")
     env = magnetic_environment(
@@ -468,8 +463,6 @@ def field_orbital(orb: dict, t: np.ndarray) -> np.ndarray:
     """Predicted field in the orbital frame [T], shape ``(n, 3)``, at times ``t`` [s], shape ``(n,)``: the
     :func:`magnetic_environment` model (IGRF-2020 tilted dipole rotating with the Earth, this study's
     circular orbit) at the nominal attitude. Canuto et al. (2018), Ch 4.6."""
-    from ..symbolic.constants import R_EARTH
-
     t = np.asarray(t, dtype=float).reshape(-1)
     a = R_EARTH + goce("mean_altitude_km") * 1e3
     env = magnetic_environment(orb["n"], a, goce("inclination_deg") * DEG, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
@@ -778,7 +771,8 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     # zero over the transfer time (t_in_mode counts from the switch)
     D = reference_transfer_time(cfg, orb)
     r_off = flags[1] * r0 * ca.fmax(0, 1 - t_in[0] / D)
-    th_st = small_angle_error(q_st, q_ref) - r_off
+    th_st_raw = small_angle_error(q_st, q_ref)
+    th_st = th_st_raw - r_off
     valid = st_valid[0]
     # B-dot despin: filtered field direction, one-step difference
     b_norm = ca.norm_2(b)
@@ -795,10 +789,9 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     # Sun-nadir pointing: gyroless quaternion predictor (held at the measurement while despinning) and
     # an inertia-weighted PD on its prediction, no disturbance rejection (passive at any attitude)
     qp = coarse_predictor(cfg)
-    tau_prev_v = ca.vertcat(*[tau_prev[k] for k in range(3)])
     # without the Sun (eclipse) the measurement is the prediction itself: zero model error, coasting
     q_BS_m = ca.if_else(sun_ok[0] > 0.5, q_BS, q_hat)
-    qh_n, wh_n, dh_n, e_q = qp.step(q_hat, w_hat, d_hat, tau_prev_v, q_BS_m)
+    qh_n, wh_n, dh_n, e_q = qp.step(q_hat, w_hat, d_hat, tau_prev, q_BS_m)
     q_BS_c = ca.if_else(ca.dot(q_BS_m, q_hat) < 0, -q_BS_m, q_BS_m)
     qh_n = in_despin * q_BS_c + (1 - in_despin) * qh_n
     wh_n, dh_n = (1 - in_despin) * wh_n, (1 - in_despin) * dh_n
@@ -879,7 +872,7 @@ def mission_controller(cfg: Config, orb: dict, designs, df_ctrl: Controller, mm:
     t_in_next = ca.if_else(mode_next == mode[0], t_in[0] + T, 0.0)
     # the transfer offset, set at the coarse -> fine 1 switch so that the predictor sees no step
     to_fine = ca.logic_and(mode_next == 1, mode[0] == 0)
-    r_set = small_angle_error(q_st, q_ref) - ca.vertcat(xall[0], xall[3], xall[6])
+    r_set = th_st_raw - ca.vertcat(xall[0], xall[3], xall[6])
     r0_next = ca.if_else(to_fine, r_set, r0)
     switch = ca.logic_and(mode_next == 4, mode[0] != 4)
     shift = ca.if_else(switch, zdf_next[iv], 0.0)
@@ -994,7 +987,7 @@ def mission_metrics(ds, mission: Config, settle: float = 100.0, mass: float = go
         Scalar metrics (margins ``1 - value/bound``, thrust and dipole extremes [N, A m^2], flags) and
         the arrays ``t, err (n, 3) [rad], a_ng [m/s^2], F [N], mode, sel`` used for them and
         ``requirements`` (the four ``RequirementResult``: APE, RPE, attitude ASD, acceleration ASD); the coarse-
-        pointing figures of :func:`coarse_metrics` are included. When drag-free
+        pointing figures and arrays of :func:`coarse_metrics` are included. When drag-free
         normal mode is never entered, the requirements are evaluated from ``t_request_normal + settle``
         and ``mode_sequence_completed`` is 0. Canuto et al. (2018), Ch 12.2; ECSS-E-ST-60-10C.
     """
@@ -1047,12 +1040,13 @@ def mission_metrics(ds, mission: Config, settle: float = 100.0, mass: float = go
         "coasting_flag_in_dropout": float(np.all(coast[drop] == 1) and np.all(coast[~drop & (t > 1)] == 0)),
         "ape_during_dropout": float(np.max(np.linalg.norm(err[drop], axis=1))) if drop.any() else 0.0,
     }
-    m.update(coarse_metrics(ds, mission))
+    m_coarse, a_coarse = coarse_metrics(ds, mission)
+    m.update(m_coarse)
     return m, {"t": t, "err": err, "a_ng": a_ng, "F": F, "mode": mode, "sel": sel,
-               "requirements": [r_ape, r_rpe, r_asd, r_acc]}  # fmt: skip
+               "requirements": [r_ape, r_rpe, r_asd, r_acc], **a_coarse}  # fmt: skip
 
 
-def coarse_metrics(ds, mission: Config, window: float = 60.0) -> dict:
+def coarse_metrics(ds, mission: Config, window: float = 60.0) -> tuple[dict, dict]:
     """Coarse-pointing figures of one run: despin, Sun pointing, magnetic-only actuation, bumpless switch.
 
     Parameters
@@ -1065,8 +1059,9 @@ def coarse_metrics(ds, mission: Config, window: float = 60.0) -> dict:
 
     Returns
     -------
-    dict
-        ``initial_rate`` and ``rate_at_despin_end`` (truth ``|omega_BO_B|``) [rad/s], ``t_despun`` [s]
+    (dict, dict)
+        The metrics and the arrays ``w_norm`` (truth ``|omega_BO_B|`` [rad/s]) and ``sun_err`` (wings'
+        normal from the Sun [rad]), shape ``(n,)``. Metrics: ``initial_rate`` and ``rate_at_despin_end`` (truth ``|omega_BO_B|``) [rad/s], ``t_despun`` [s]
         (``inf`` if the despin never ends), ``sun_error_max`` (angle of the solar wings' normal ``-y_B``
         from the Sun over the last ``window`` of coarse pointing) [rad], ``coarse_thruster_torque_max``
         (cold-gas torque commanded in coarse pointing), ``thruster_torque_max`` (in the whole run) and
@@ -1100,7 +1095,7 @@ def coarse_metrics(ds, mission: Config, window: float = 60.0) -> dict:
         transfer = float(t[np.argmax(zero)] - t[k_f]) if zero.any() else np.inf
     else:
         em_max, transfer = np.inf, np.inf
-    return {
+    metrics = {
         "initial_rate": float(wn[0]),
         "t_despun": float(t[k_d]) if k_d is not None else np.inf,
         "rate_at_despin_end": float(wn[k_d]) if k_d is not None else np.inf,
@@ -1112,6 +1107,7 @@ def coarse_metrics(ds, mission: Config, window: float = 60.0) -> dict:
         "fine1_model_error_max": em_max,
         "ref_transfer_duration": transfer,
     }
+    return metrics, {"w_norm": wn, "sun_err": sun_err}
 
 
 def initial_state(cfg: Config, orb: dict) -> dict:
@@ -1212,10 +1208,8 @@ def _fly(cfg: Config, res: StudyResult, prefix: str, valgrind: bool) -> dict:
     if valgrind:
         vg = run_harness(ex, rows[:2000], valgrind=True)
         res.add(f"{prefix}valgrind_clean", float(vg.shape[0] == 2000), "bool")
-    w_norm = np.linalg.norm(np.column_stack([ds["y"].sel(y_channel=f"omega_BO_B_{c}").values for c in "xyz"]), axis=1)
-    sun_err = np.arccos(np.clip(-ds["y"].sel(y_channel="s_B_y").values, -1.0, 1.0))
     res.data.update(t=t, mode=mode, err=err, a_ng=arrays["a_ng"], F=arrays["F"], m=ds["u_applied"].values[:, :3],
-                    req=req, sel=sel, c_dir=c_dir, export=ex, entered=entered, w_norm=w_norm, sun_err=sun_err,
+                    req=req, sel=sel, c_dir=c_dir, export=ex, entered=entered, w_norm=arrays["w_norm"], sun_err=arrays["sun_err"],
                     t_despun=m["t_despun"])  # fmt: skip
     return b
 

@@ -32,6 +32,21 @@ from .attitude import check_unit_quaternion, quat_compose, quat_from_rotvec, qua
 from .errors import InputError, ShapeError
 
 
+def _check_axis_gains(obj, names) -> None:
+    """Validate and store per-axis gains of a frozen predictor dataclass: each of ``names`` becomes a
+    finite ``(3,)`` array, the first one (the attitude gain) must lie in (0, 2), and ``obj.T > 0``."""
+    for nm in names:
+        v = check_finite(nm, getattr(obj, nm)).reshape(-1)
+        if v.shape != (3,):
+            raise ShapeError(f"{nm}: expected one gain per body axis, shape (3,), got {v.shape}")
+        object.__setattr__(obj, nm, v)
+    k = getattr(obj, names[0])
+    if np.any(k <= 0) or np.any(k >= 2):
+        raise InputError(f"{names[0]}: expected gains in (0, 2) for a stable attitude loop, got {k}")
+    if not np.isfinite(obj.T) or obj.T <= 0:
+        raise InputError(f"T: expected a period > 0 [s], got {obj.T}")
+
+
 @dataclass(frozen=True)
 class GyroQuaternionPredictor:
     """Gyro + star-tracker quaternion predictor with per-axis static gains (module docstring).
@@ -52,15 +67,7 @@ class GyroQuaternionPredictor:
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
-        for nm in ("L_theta", "L_d"):
-            v = check_finite(nm, getattr(self, nm)).reshape(-1)
-            if v.shape != (3,):
-                raise ShapeError(f"{nm}: expected one gain per body axis, shape (3,), got {v.shape}")
-            object.__setattr__(self, nm, v)
-        if np.any(self.L_theta <= 0) or np.any(self.L_theta >= 2):
-            raise InputError(f"L_theta: expected gains in (0, 2) for a stable attitude loop, got {self.L_theta}")
-        if not np.isfinite(self.T) or self.T <= 0:
-            raise InputError(f"T: expected a period > 0 [s], got {self.T}")
+        _check_axis_gains(self, ("L_theta", "L_d"))
 
     def step_function(self) -> ca.Function:
         """``(q_hat[4], d_hat[3], omega_meas[3], q_meas[4]) -> (q_hat_next[4], d_hat_next[3], e_m[3])`` (cached).
@@ -170,16 +177,8 @@ class TorqueQuaternionPredictor:
     def __post_init__(self):
         from .rigid_body import validate_inertia
 
-        for nm in ("K_theta", "K_omega", "K_d"):
-            v = check_finite(nm, getattr(self, nm)).reshape(-1)
-            if v.shape != (3,):
-                raise ShapeError(f"{nm}: expected one gain per body axis, shape (3,), got {v.shape}")
-            object.__setattr__(self, nm, v)
-        if np.any(self.K_theta <= 0) or np.any(self.K_theta >= 2):
-            raise InputError(f"K_theta: expected gains in (0, 2) for a stable attitude loop, got {self.K_theta}")
+        _check_axis_gains(self, ("K_theta", "K_omega", "K_d"))
         object.__setattr__(self, "J_B", validate_inertia(self.J_B))
-        if not np.isfinite(self.T) or self.T <= 0:
-            raise InputError(f"T: expected a period > 0 [s], got {self.T}")
 
     def step(self, q_hat, omega_hat, d_hat, tau_B, q_meas):
         """One predictor step on CasADi expressions.
