@@ -1254,12 +1254,7 @@ def _notes() -> dict:
 def check(result: StudyResult) -> list:
     """Claims of the module docstring."""
     return [
-        holds("mode sequence coarse -> fine1 -> fine2 -> df_prep -> df_normal", result["mode_sequence_completed"] == 1),
-        holds("early drag-free request refused", result["early_request_refused"] == 1),
-        claim("APE margin (drag-free normal)", result["ape_att_margin"], ">=", 0.0, "-"),
-        claim("RPE 60 s margin (drag-free normal)", result["rpe_att_margin"], ">=", 0.0, "-"),
-        claim("attitude ASD margin on 5-100 mHz", result["asd_att_margin"], ">=", 0.0, "-"),
-        claim("residual acceleration ASD margin on 5-100 mHz", result["asd_acc_margin"], ">=", 0.0, "-"),
+        *requirement_claims(result),
         claim("drag-free stability inequality margin (thruster lag)", result["df_stability_margin"], ">=", 0.5, "-"),
         claim("drag-free performance inequality margin", result["df_performance_margin_dB"], ">=", 0.0, "dB"),
         claim(
@@ -1269,11 +1264,7 @@ def check(result: StudyResult) -> list:
             0.3,
             "-",
         ),
-        claim("ion thrust >= 1 mN", result["thrust_min"], ">=", 1e-3 * (1 - 1e-9), "N"),
-        claim("ion thrust <= 20 mN", result["thrust_max"], "<=", 20e-3 * (1 + 1e-9), "N"),
-        claim("dipole within 400 A m^2", result["dipole_max"], "<=", 400.0 * (1 + 1e-9), "A m^2"),
         claim("thrust step at the drag-free switch", result["thrust_step_at_switch"], "<=", 2e-3, "N"),
-        holds("coasting flag raised exactly during the star-tracker dropout", result["coasting_flag_in_dropout"] == 1),
         claim("attitude error during the dropout", result["ape_during_dropout"], "<=", requirements()["ape"], "rad"),
         *coarse_claims(result),
         claim("generated C vs CasADi step over the whole run", result["c_vs_casadi_rel"], "<=", 1e-12, "-"),
@@ -1306,22 +1297,44 @@ def coarse_claims(result: StudyResult) -> list:
     ]
 
 
+def requirement_claims(result: StudyResult, prefix: str = "", label: str = "", attitude_asd: bool = True) -> list:
+    """The mission checks of one run's :func:`mission_metrics` (metrics named ``prefix + name``), each
+    claim named ``label + ...``: mode sequence completed, early request refused, APE, RPE, attitude ASD
+    (unless ``attitude_asd`` is False) and residual acceleration ASD margins (bounds of the run's
+    actuation, :func:`requirements`), ion thrust within 1-20 mN, dipoles within 400 A m^2, the coasting
+    flag exactly in the star-tracker dropout. Shared by ``goce``, its as-flown variant and
+    ``goce-full-truth``. Canuto et al. (2018), Ch 12; ECSS-E-ST-60-10C.
+    """
+
+    def r(name):
+        return result[f"{prefix}{name}"]
+
+    out = [
+        holds(
+            f"{label}mode sequence coarse -> fine1 -> fine2 -> df_prep -> df_normal", r("mode_sequence_completed") == 1
+        ),
+        holds(f"{label}early drag-free request refused", r("early_request_refused") == 1),
+        claim(f"{label}APE margin (drag-free normal)", r("ape_att_margin"), ">=", 0.0, "-"),
+        claim(f"{label}RPE 60 s margin (drag-free normal)", r("rpe_att_margin"), ">=", 0.0, "-"),
+    ]
+    if attitude_asd:
+        out.append(claim(f"{label}attitude ASD margin on 5-100 mHz", r("asd_att_margin"), ">=", 0.0, "-"))
+    return out + [
+        claim(f"{label}residual acceleration ASD margin on 5-100 mHz", r("asd_acc_margin"), ">=", 0.0, "-"),
+        claim(f"{label}ion thrust >= 1 mN", r("thrust_min"), ">=", 1e-3 * (1 - 1e-9), "N"),
+        claim(f"{label}ion thrust <= 20 mN", r("thrust_max"), "<=", 20e-3 * (1 + 1e-9), "N"),
+        claim(f"{label}dipole within 400 A m^2", r("dipole_max"), "<=", 400.0 * (1 + 1e-9), "A m^2"),
+        holds(
+            f"{label}coasting flag raised exactly during the star-tracker dropout", r("coasting_flag_in_dropout") == 1
+        ),
+    ]
+
+
 def _check_flown(result: StudyResult) -> list:
-    """Claims of the as-flown (magnetic torquers + ion thrusters) variant."""
-    r = requirements("magnetic")
+    """Claims of the as-flown (magnetic torquers + ion thrusters) variant: the mission checks against the
+    magnetic-only APE/RPE bounds (its margins), without the attitude ASD (not met, reported)."""
     return [
-        holds("as flown: mode sequence completed", result["flown_mode_sequence_completed"] == 1),
-        claim(
-            "as flown: APE (drag-free normal, magnetic-only bound)",
-            result["flown_ape_att_value"],
-            "<=",
-            r["ape"],
-            "rad",
-        ),
-        claim("as flown: RPE 60 s (magnetic-only bound)", result["flown_rpe_att_value"], "<=", r["rpe"], "rad"),
-        claim(
-            "as flown: residual acceleration ASD margin on 5-100 mHz", result["flown_asd_acc_margin"], ">=", 0.0, "-"
-        ),
+        *requirement_claims(result, "flown_", "as flown: ", attitude_asd=False),
         claim(
             "as flown: no cold-gas torque in fine 2 and drag-free",
             result["flown_science_thruster_torque_max"],
@@ -1329,11 +1342,6 @@ def _check_flown(result: StudyResult) -> list:
             0.0,
             "N m",
         ),  # fmt: skip
-        claim("as flown: dipole within 400 A m^2", result["flown_dipole_max"], "<=", 400.0 * (1 + 1e-9), "A m^2"),
-        claim("as flown: ion thrust within 1-20 mN (lowest)", result["flown_thrust_min"], ">=", 1e-3 * (1 - 1e-9), "N"),
-        claim(
-            "as flown: ion thrust within 1-20 mN (highest)", result["flown_thrust_max"], "<=", 20e-3 * (1 + 1e-9), "N"
-        ),
         claim("as flown: generated C vs CasADi step", result["flown_c_vs_casadi_rel"], "<=", 1e-12, "-"),
     ]
 

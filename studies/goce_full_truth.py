@@ -139,7 +139,7 @@ from ..symbolic.sun import sun_position
 from ..symbolic.wheels import magnetic_torque
 from . import goce
 from .ch11_orbital_quaternion import axis_embedded_model
-from .framework import StudyResult, claim, holds
+from .framework import StudyResult, claim
 from .goce_data import goce as goce_fig
 from .goce_data import goce_inertia
 
@@ -597,29 +597,9 @@ def check(result: StudyResult) -> list:
 
 def _check(result: StudyResult, p: str) -> list:
     if p:
-        return [
-            holds("gnss: mode sequence completed", result[f"{p}mode_sequence_completed"] == 1),
-            holds("gnss: early drag-free request refused", result[f"{p}early_request_refused"] == 1),
-            claim("gnss: APE margin vs the true orbital frame", result[f"{p}ape_att_margin"], ">=", 0.0, "-"),
-            claim("gnss: RPE 60 s margin vs the true orbital frame", result[f"{p}rpe_att_margin"], ">=", 0.0, "-"),
-            claim("gnss: attitude ASD margin on 5-100 mHz", result[f"{p}asd_att_margin"], ">=", 0.0, "-"),
-            claim("gnss: residual acceleration ASD margin", result[f"{p}asd_acc_margin"], ">=", 0.0, "-"),
-            claim("gnss: ion thrust >= 1 mN", result[f"{p}thrust_min"], ">=", 1e-3 * (1 - 1e-9), "N"),
-            claim("gnss: ion thrust <= 20 mN", result[f"{p}thrust_max"], "<=", 20e-3 * (1 + 1e-9), "N"),
-            claim("gnss: dipole within 400 A m^2", result[f"{p}dipole_max"], "<=", 400.0 * (1 + 1e-9), "A m^2"),
-            holds("gnss: coasting flag exactly during the dropout", result[f"{p}coasting_flag_in_dropout"] == 1),
-        ]
+        return goce.requirement_claims(result, p, "gnss: ")
     return [
-        holds("mode sequence coarse -> fine1 -> fine2 -> df_prep -> df_normal", result["mode_sequence_completed"] == 1),
-        holds("early drag-free request refused", result["early_request_refused"] == 1),
-        claim("APE margin (drag-free normal)", result["ape_att_margin"], ">=", 0.0, "-"),
-        claim("RPE 60 s margin (drag-free normal)", result["rpe_att_margin"], ">=", 0.0, "-"),
-        claim("attitude ASD margin on 5-100 mHz", result["asd_att_margin"], ">=", 0.0, "-"),
-        claim("residual acceleration ASD margin on 5-100 mHz", result["asd_acc_margin"], ">=", 0.0, "-"),
-        claim("ion thrust >= 1 mN", result["thrust_min"], ">=", 1e-3 * (1 - 1e-9), "N"),
-        claim("ion thrust <= 20 mN", result["thrust_max"], "<=", 20e-3 * (1 + 1e-9), "N"),
-        claim("dipole within 400 A m^2", result["dipole_max"], "<=", 400.0 * (1 + 1e-9), "A m^2"),
-        holds("coasting flag raised exactly during the star-tracker dropout", result["coasting_flag_in_dropout"] == 1),
+        *goce.requirement_claims(result),
         claim("panel drag variation (max/min - 1)", result["drag_variation"], ">=", 0.2, "-"),
         *goce.coarse_claims(result),
     ]
