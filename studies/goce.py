@@ -475,10 +475,10 @@ def magnetic_lqr_gains(
     orb: dict,
     horizon: float,
     *,
-    period: float = 5.0,
-    theta: tuple = (3e-4, 1e-3, 3e-3),
-    omega: tuple = (1.0, 1.0, 1.0),
-    dipole: float = 50.0,
+    period: float,
+    theta: tuple,
+    omega: tuple,
+    dipole: float,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Time-varying LQR on the predicted field: dipole ``m = -K(t) (theta, omega, d)``.
 
@@ -501,7 +501,7 @@ def magnetic_lqr_gains(
     theta, omega : tuple of float
         Per-axis cost scales on attitude [rad] and rate [rad/s].
     dipole : float
-        Cost scale on the dipole [A m^2].
+        Cost scale on the dipole [A m^2]. (Defaults of the mission: ``Config.lqr_*``.)
 
     Returns
     -------
