@@ -1,7 +1,7 @@
 """Embedded Model Control design (Ch 14): embedded model, noise estimator, state predictor, control law,
 reference generator, and their assembly into an onboard :class:`~emcraft.symbolic.controller.Controller`.
 
-The pieces and their equations (discrete time, period ``T``; REFERENCE.md "EMC in equations"):
+The pieces and their equations (discrete time, period ``T``; docs/REFERENCE.md "EMC in equations"):
 
 - **Embedded model** (:func:`embedded_model`): controllable dynamics ``xc(i+1) = Ac xc + Bc u + Hc xd +
   Gc wc`` (a symbolic :class:`~emcraft.symbolic.model.Model`, discretised with ZOH or RK4), disturbance

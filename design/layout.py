@@ -5,7 +5,7 @@ Problem
 Given requirement sets for the force ``F_B`` [N] and the torque ``tau_B`` [N m] (boxes or ellipsoids in body
 axes, demanded simultaneously: ``v = [F; tau]`` in ``F_set x tau_set``), a thrust range ``[u_min, u_max]`` and
 a geometric envelope for the thruster positions, find the smallest Walsh layout (``N = 2^3 = 8``, the smallest
-power of two with ``N >= 6 + 1``; REFERENCE.md) and its scalings that **minimise the largest thrust needed
+power of two with ``N >= 6 + 1``; docs/REFERENCE.md) and its scalings that **minimise the largest thrust needed
 over the requirement set**.
 
 Why it is convex

@@ -1,6 +1,6 @@
 """Time integration of a continuous :class:`~emcraft.symbolic.model.Model` on a time grid.
 
-One signature, three implementations (DESIGN.md test kind 5):
+One signature, three implementations (docs/DESIGN.md test kind 5):
 
 - ``"cvodes"``: CasADi's SUNDIALS CVODES (BDF/Adams with error control) over the whole grid in one call:
   the reference accuracy;

@@ -37,7 +37,7 @@ def frame_of(name: str) -> str:
     """Frame read from a frame-annotated name: ``omega_BN_B_x -> "B"``, ``q_BN_0 -> "BN"``, else ``""``.
 
     The last underscore-separated token starting with a capital letter, when it is the last token or is
-    followed only by a component suffix (``x``, ``y``, ``z`` or an index), is the frame (DESIGN.md,
+    followed only by a component suffix (``x``, ``y``, ``z`` or an index), is the frame (docs/DESIGN.md,
     frame-annotated names).
     """
     tokens = name.split("_")

@@ -75,7 +75,7 @@ class Config:
         Welch segment length [samples].
     rho_sigma_rel, rho_corner_Hz : float
         Thermospheric density fluctuation: relative rms and corner frequency of the first-order
-        Gauss-Markov process (proposal, REFERENCE.md "Drag model": ~1/f ASD in 1-100 mHz).
+        Gauss-Markov process (proposal, docs/REFERENCE.md "Drag model": ~1/f ASD in 1-100 mHz).
     harmonics : tuple of int
         Multiples of the orbital frequency that get an oscillator in the embedded model.
     zeta_max : float
@@ -250,7 +250,7 @@ def check(result: StudyResult) -> list:
     """Claims of the module docstring."""
     return [
         claim(
-            "mean drag (a few mN)", result["drag_mean_mN"], ">=", 1.0, "mN", "REFERENCE.md: drag at 255 km is a few mN"
+            "mean drag (a few mN)", result["drag_mean_mN"], ">=", 1.0, "mN", "docs/REFERENCE.md: drag at 255 km is a few mN"
         ),
         claim("mean drag upper bound", result["drag_mean_mN"], "<=", 10.0, "mN"),
         claim("fit RMS error 0.1-100 mHz", result["fit_rms_db"], "<=", 1.5, "dB", "stated tolerance"),

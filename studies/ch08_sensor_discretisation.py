@@ -50,7 +50,7 @@ class Config:
     arw_deg_rth, rrw_deg_h_rth : float
         Tactical gyro figures.
     fine_arw_deg_rth, fine_bias_instability_deg_h, fine_tau_s : float
-        Fine gyro figures (B as in REFERENCE.md, ARW low enough that the floor is visible).
+        Fine gyro figures (B as in docs/REFERENCE.md, ARW low enough that the floor is visible).
     acc_asd : float
         Accelerometer white ASD [m/s^2/sqrt(Hz)].
     acc_corner_hz : float

@@ -1,7 +1,7 @@
 """Ch 9: an 8-thruster Walsh layout for the all-propulsion GOCE-like spacecraft, and its distribution laws.
 
 Claim (full run; quick numbers in parentheses come from the CI variant): proportional micro-thrusters with
-range 10-1000 uN (the 10 uN bias of the GOCE-like data, REFERENCE.md) are laid out on the 8 corners of a box
+range 10-1000 uN (the 10 uN bias of the GOCE-like data, docs/REFERENCE.md) are laid out on the 8 corners of a box
 inside the 5.3 m x 1 m envelope by the convex synthesis of :mod:`emcraft.design.layout`, for a box and for an
 ellipsoid requirement set on force (0.2, 0.4, 0.4 mN) and torque (0.1, 0.5, 0.5 mN m). Then
 

@@ -133,7 +133,7 @@ def best_time(fn, repeats: int = 1) -> tuple[float, Any]:
     """Best wall time of ``repeats`` calls of ``fn()`` [s] and the last result (for benchmarks).
 
     The minimum over repeats is the least noisy estimate on a shared machine; benchmarks report ratios of
-    such times measured in one process, never absolute limits (DESIGN.md, "Tests").
+    such times measured in one process, never absolute limits (docs/DESIGN.md, "Tests").
     """
     best, out = float("inf"), None
     for _ in range(max(1, int(repeats))):

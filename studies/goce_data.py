@@ -1,6 +1,6 @@
 """The GOCE-like spacecraft figures (``studies/data/goce.json``), each with its source.
 
-Entries marked ``proposal`` are engineering placeholders (REFERENCE.md); studies take them as Config
+Entries marked ``proposal`` are engineering placeholders (docs/REFERENCE.md); studies take them as Config
 defaults that a user can override.
 """
 

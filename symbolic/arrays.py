@@ -1,6 +1,6 @@
 """Array plumbing shared by every emcraft function: input checks and the CasADi/numpy dual dispatch.
 
-The convention (DESIGN.md, "Conventions"): a function written once with CasADi operations works on
+The convention (docs/DESIGN.md, "Conventions"): a function written once with CasADi operations works on
 CasADi ``SX``/``MX``/``DM`` (column vectors, returned as CasADi values) and on numpy arrays, where a batch
 sits on the **first** axis (``(n, 4)`` quaternions give ``(n, 3, 3)`` matrices) and the output shape never
 depends on the batch size. :func:`dual` builds that numpy path from the CasADi expression: the expression

@@ -244,7 +244,7 @@ def drag_acceleration(
     Cd : float
         Drag coefficient [-] (default 2.2, a free-molecular flat-plate value; GOCE-like).
     A : float
-        Reference area [m^2] (default 1.1 m^2, the GOCE cross-section, REFERENCE.md).
+        Reference area [m^2] (default 1.1 m^2, the GOCE cross-section, docs/REFERENCE.md).
     m : float
         Mass [kg] (default 1050 kg, GOCE at launch).
     omega_E : float

@@ -1,6 +1,6 @@
 """Attitude representation (Canuto et al. 2018, Ch 2): 3D algebra and unit quaternions.
 
-Conventions (DESIGN.md):
+Conventions (docs/DESIGN.md):
 
 - Quaternions are **scalar first**: ``q = (q0, q1, q2, q3) = (cos(a/2), e sin(a/2))``, Hamilton product.
 - ``q_BN`` is the attitude of frame B relative to frame N; ``dcm_from_quat(q_BN) = dcm_BN`` is the

@@ -2,7 +2,7 @@
 
 Every exception subclasses a builtin so that callers who do not know emcraft can still catch it
 (``except ValueError``). Messages name the argument, say what was expected and what came, and give the
-fix when one is known (DESIGN.md, "Errors").
+fix when one is known (docs/DESIGN.md, "Errors").
 """
 
 from __future__ import annotations

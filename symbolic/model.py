@@ -1,6 +1,6 @@
 """The :class:`Model` value: one CasADi source for a plant, sensor, actuator or embedded model.
 
-A model is a frozen value around two CasADi Functions with named signals (DESIGN.md, "The Model value"):
+A model is a frozen value around two CasADi Functions with named signals (docs/DESIGN.md, "The Model value"):
 
 - continuous: ``f(t, x, u, w, p) -> xdot``; discrete (period ``T``): ``F(t, x, u, w, p) -> x_next``;
 - ``h(t, x, u, w, p) -> y``.
@@ -9,7 +9,7 @@ Signals: ``t`` time [s], ``x`` states, ``u`` commands (what the controller sets)
 noises (what nobody sets), ``p`` parameters with SI defaults. Every scalar of every signal has a name, and
 that name is the CasADi symbol's name, so it survives into generated C, solver messages and plots.
 
-Two deliberate departures from DESIGN.md, both for uniformity: the discrete form also takes ``t`` (time
+Two deliberate departures from docs/DESIGN.md, both for uniformity: the discrete form also takes ``t`` (time
 varying embedded models such as orbital harmonics need it), and ``h`` also takes ``w`` so measurement
 noise can enter the output directly (``y = C x + v``); a model without such terms ignores them.
 

@@ -16,7 +16,7 @@ Signal names (they survive into generated C and plots):
 Orbital frame O (for the circular-orbit model): ``o1`` along-track (velocity direction), ``o3`` nadir
 (towards the Earth's centre), ``o2 = o3 x o1`` opposite to the orbital angular momentum. With this
 order, roll/pitch/yaw are rotations about o1/o2/o3 and the classical gravity-gradient stability
-conditions of REFERENCE.md hold with ``kR = (J2 - J3)/J1``, ``kP = (J1 - J3)/J2``, ``kY = (J2 - J1)/J3``.
+conditions of docs/REFERENCE.md hold with ``kR = (J2 - J3)/J1``, ``kP = (J1 - J3)/J2``, ``kY = (J2 - J1)/J3``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The one door to SciPy's ``Rotation`` (DESIGN.md: only this module may call it).
+"""The one door to SciPy's ``Rotation`` (docs/DESIGN.md: only this module may call it).
 
 SciPy's ``Rotation`` is **active** and scalar-last by default. Here it is always called with
 ``scalar_first=True``, and the frame relation is explicit: the emcraft attitude ``q_BN`` (passive,

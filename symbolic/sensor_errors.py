@@ -684,7 +684,7 @@ class ErrorModel:
 
 
 def goce_gyro_errors(tau_bias_s: float = 300.0) -> ErrorModel:
-    """Gyro error model with the GOCE-like proposal figures of REFERENCE.md.
+    """Gyro error model with the GOCE-like proposal figures of docs/REFERENCE.md.
 
     ARW 0.003 deg/sqrt(h), bias instability 0.01 deg/h (Gauss-Markov, correlation ``tau_bias_s``).
 

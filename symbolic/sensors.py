@@ -21,7 +21,7 @@ Sensors:
   error (exact discretisation).
 
 Gyros and accelerometers (integrated outputs) are in :mod:`emcraft.symbolic.sensor_errors`
-(:meth:`ErrorModel.model`). GOCE-like defaults of REFERENCE.md are marked (proposal).
+(:meth:`ErrorModel.model`). GOCE-like defaults of docs/REFERENCE.md are marked (proposal).
 """
 
 from __future__ import annotations
@@ -215,7 +215,7 @@ def mounting_from_boresight(boresight_B, reference_B=(1.0, 0.0, 0.0)) -> np.ndar
 
 
 def goce_star_trackers(T: float = 0.5) -> tuple[StarTracker, StarTracker, StarTracker]:
-    """Three star-tracker heads of a GOCE-like spacecraft (REFERENCE.md proposal values).
+    """Three star-tracker heads of a GOCE-like spacecraft (docs/REFERENCE.md proposal values).
 
     Boresights 40 deg off the zenith ``-z_B`` (``z_B`` points to nadir), 120 deg apart in azimuth about
     ``z_B``; 2 arcsec cross-boresight and 15 arcsec about-boresight noise (1 sigma), 2 Hz.

@@ -9,7 +9,7 @@ Frames and conventions
 - The thrust-to-wrench matrix ``B`` (shape ``(6, N)``) maps the thrust magnitudes ``u`` [N] (``u >= 0``,
   unilateral thrusters) to the wrench ``v_B = [F_B; tau_B] = B u`` [N; N m], column ``j`` being
   ``[d_j; (r_j - cm) x d_j]``.
-- A Walsh layout (REFERENCE.md, "Thruster layouts with Walsh vectors"): N = 8 thrusters at the corners of a
+- A Walsh layout (docs/REFERENCE.md, "Thruster layouts with Walsh vectors"): N = 8 thrusters at the corners of a
   box, ``r_j = (a w1_j, b w2_j, c w3_j)``, ``d_j = (alpha w1_j, beta w2_j, gamma w3_j)`` with
   ``alpha^2 + beta^2 + gamma^2 = 1`` and ``w1, w2, w3`` the Rademacher rows of the order-8
   Sylvester-Hadamard matrix. Then the rows of ``B`` are ``alpha w1, beta w2, gamma w3,
@@ -330,7 +330,7 @@ def walsh_layout(arm_B, dir_B, u_min: float, u_max: float) -> ThrusterLayout:
         Non-unit direction, ``u_min >= u_max``.
     DesignError
         A zero gain (direction parallel to the arm, a zero direction component...): the rank is reported.
-        Canuto et al. (2018), Ch 9.4; REFERENCE.md.
+        Canuto et al. (2018), Ch 9.4; docs/REFERENCE.md.
     """
     a = check_finite("arm_B", arm_B).reshape(-1)
     d = check_finite("dir_B", dir_B).reshape(-1)
@@ -401,7 +401,7 @@ def thruster_model(
     -------
     Model
         Discrete, parameters ``u_min, u_max, resolution, sigma_u, slew`` with these defaults.
-        Canuto et al. (2018), Ch 9.3 (proportional thrusters); REFERENCE.md (GOCE micro-thruster figures).
+        Canuto et al. (2018), Ch 9.3 (proportional thrusters); docs/REFERENCE.md (GOCE micro-thruster figures).
     """
     if int(n) != n or n < 1:
         raise InputError(f"n: expected a number of thrusters >= 1, got {n}")

@@ -1,7 +1,7 @@
 """Time scales and Earth rotation angles (Canuto et al. 2018, Ch 2.8; Vallado 2013, Ch 3).
 
 Epochs are **Julian dates** (days) in a named scale: ``jd_utc``, ``jd_tai``, ``jd_tt``, ``jd_ut1``
-(DESIGN.md: "epochs as TT/UTC Julian dates"). A single ``float64`` Julian date resolves about 40 us
+(docs/DESIGN.md: "epochs as TT/UTC Julian dates"). A single ``float64`` Julian date resolves about 40 us
 (4.7e-10 day); that is 3e-9 rad of Earth rotation, far below what the rotation model neglects.
 
 Scales:

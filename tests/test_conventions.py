@@ -1,4 +1,4 @@
-"""Convention tests (DESIGN.md test kind 6): the SciPy ``Rotation`` door and docstring coverage.
+"""Convention tests (docs/DESIGN.md test kind 6): the SciPy ``Rotation`` door and docstring coverage.
 
 1. Only ``symbolic/rotation_interop.py`` may import or call ``scipy.spatial.transform`` (``Rotation`` is
    active and scalar-last by default); every ``from_quat`` / ``as_quat`` call anywhere in the package

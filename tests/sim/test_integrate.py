@@ -1,4 +1,4 @@
-"""One problem through three integrators (DESIGN.md test kind 5)."""
+"""One problem through three integrators (docs/DESIGN.md test kind 5)."""
 
 import numpy as np
 import pytest

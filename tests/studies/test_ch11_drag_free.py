@@ -11,7 +11,7 @@ from emcraft.symbolic.dragfree import drag_free_truth
 
 def test_mean_drag_is_a_few_millinewton():
     orb = orbit(Config())
-    assert 3e-3 < orb["drag_mean"] < 8e-3  # N, REFERENCE.md: "a few mN" at 255 km
+    assert 3e-3 < orb["drag_mean"] < 8e-3  # N, docs/REFERENCE.md: "a few mN" at 255 km
     assert orb["f_orb"] == pytest.approx(1 / (89.6 * 60), rel=0.01)  # Hz, GOCE period ~89.6 min
 
 

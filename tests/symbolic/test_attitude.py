@@ -1,6 +1,6 @@
 """Attitude representation (Ch 2): 3D algebra, quaternions, axis-angle, SLERP, error rotations.
 
-Kinds of DESIGN.md: 2 (hypothesis round trips and invariants), 3 (Jacobians vs central differences),
+Kinds of docs/DESIGN.md: 2 (hypothesis round trips and invariants), 3 (Jacobians vs central differences),
 4 (codegen of the branch-free Shepperd), 5 (SciPy Rotation as an independent implementation), bad input.
 """
 

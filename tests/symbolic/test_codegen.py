@@ -1,4 +1,4 @@
-"""Code generation round trip: generate -> gcc -O2 -Wall -Werror -> load -> compare (DESIGN.md test kind 4)."""
+"""Code generation round trip: generate -> gcc -O2 -Wall -Werror -> load -> compare (docs/DESIGN.md test kind 4)."""
 
 import casadi as ca
 import numpy as np

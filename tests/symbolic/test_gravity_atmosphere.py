@@ -47,7 +47,7 @@ def test_acceleration_is_gradient_of_potential_and_regular_at_pole():
 def test_density_table_values():
     tab = exponential_table()
     assert tab.shape == (28, 3)
-    # REFERENCE.md rows (Vallado 2013, Table 8-4): h0 [km], rho0 [kg/m^3], H [km]
+    # docs/REFERENCE.md rows (Vallado 2013, Table 8-4): h0 [km], rho0 [kg/m^3], H [km]
     rows = [
         (200, 2.789e-10, 37.105),
         (250, 7.248e-11, 45.546),
@@ -97,7 +97,7 @@ def test_drag_goce_like():
     v_rel = vc - 7.292115e-5 * r[0]
     ref = 0.5 * density_exponential(255e3) * 2.2 * 1.1 / 1050 * v_rel**2
     assert a[1] == pytest.approx(-ref, rel=1e-12)
-    assert 1e-3 < -a[1] * 1050 < 1e-2  # a few mN (REFERENCE.md)
+    assert 1e-3 < -a[1] * 1050 < 1e-2  # a few mN (docs/REFERENCE.md)
     assert altitude(np.array([0, 0, 6356752.3 + 255e3])) == pytest.approx(255e3, abs=100)
 
 

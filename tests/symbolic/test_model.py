@@ -1,4 +1,4 @@
-"""The Model value: construction checks and transformations (DESIGN.md, "The Model value")."""
+"""The Model value: construction checks and transformations (docs/DESIGN.md, "The Model value")."""
 
 import casadi as ca
 import numpy as np

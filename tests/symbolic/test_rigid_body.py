@@ -42,7 +42,7 @@ def test_wheel_axes_checked():
 
 
 def test_jacobian_vs_central_differences():
-    """DESIGN.md test kind 3: CasADi's exact Jacobian against central finite differences."""
+    """docs/DESIGN.md test kind 3: CasADi's exact Jacobian against central finite differences."""
     J = np.array([[120.0, 3.0, -2.0], [3.0, 180.0, 1.0], [-2.0, 1.0, 250.0]])
     m = rigid_body_model(J, n_wheels=4)
     rng = np.random.default_rng(3)

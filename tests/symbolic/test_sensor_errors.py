@@ -31,7 +31,7 @@ from emcraft.symbolic.sensor_errors import (
 def test_unit_conversions_hand_values():
     # 1 deg/sqrt(h) = (pi/180) rad / 60 sqrt(s) = 2.908882e-4 rad/sqrt(s)
     assert np.sqrt(arw_to_intensity(1.0)) == pytest.approx(2.908882086657216e-4, rel=1e-12)
-    # REFERENCE.md gyro: 0.003 deg/sqrt(h) -> 8.7266e-7 rad/sqrt(s)
+    # docs/REFERENCE.md gyro: 0.003 deg/sqrt(h) -> 8.7266e-7 rad/sqrt(s)
     assert np.sqrt(arw_to_intensity(0.003)) == pytest.approx(8.726646259971648e-07, rel=1e-12)
     # 1 deg/h = 4.8481e-6 rad/s
     assert deg_per_hour(1.0) == pytest.approx(4.84813681109536e-06, rel=1e-12)

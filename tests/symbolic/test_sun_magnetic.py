@@ -65,7 +65,7 @@ def test_shadow_cases():
 
 def test_igrf13_coefficients_reference():
     g, h = igrf_coefficients(2020.0)
-    assert (g[1, 0], g[1, 1], h[1, 1]) == (-29404.8, -1450.9, 4652.5)  # nT, IGRF-13 (REFERENCE.md)
+    assert (g[1, 0], g[1, 1], h[1, 1]) == (-29404.8, -1450.9, 4652.5)  # nT, IGRF-13 (docs/REFERENCE.md)
     g15, _ = igrf_coefficients(2017.5)  # halfway between DGRF 2015 (-29441.46) and IGRF 2020
     assert abs(g15[1, 0] - 0.5 * (-29441.46 - 29404.8)) < 1e-9
     m = igrf_dipole(2020.0)
