@@ -75,6 +75,7 @@ from ..symbolic.codegen import compile_function
 from ..symbolic.controller import Controller
 from ..symbolic.errors import InputError, ModelError, NonFiniteError, ShapeError
 from ..symbolic.model import Model, connect, rename, rk4_step, symbols
+from .progress import report as report_progress
 from .results import make_dataset
 
 GROUPS = ("x", "y", "y_meas", "z", "u", "u_applied", "out")
@@ -889,6 +890,7 @@ class ClosedLoop:
                         f"{self.name}: the loop went non-finite at t = {t:g} s (tick {i}, seed {seed}); "
                         "check the gains, the initial state and the step size"
                     )
+            report_progress(self.name, i0 + n, n_steps)
         return np.asarray(rows).reshape(len(rows), -1)
 
     # ------------------------------------------------------------------ fused mode
@@ -1063,6 +1065,7 @@ class ClosedLoop:
                 )
             carry = new_carry
             logs.append(L.T)
+            report_progress(self.name, i0 + n, n_steps)
         return np.vstack(logs)
 
 
