@@ -5,7 +5,7 @@ motion ``r_BN_N(t) = a (cos(n t) P + sin(n t) Q)`` with ``P, Q`` the in-plane un
 ascending node (from :func:`emcraft.symbolic.orbits.rv_from_elements`); the Earth-fixed frame is
 ``dcm_EN(theta0 + omega_E t)``; the field in inertial components is
 :func:`emcraft.symbolic.magnetic.igrf_field_inertial`, truncated at degree 1 (the tilted dipole, equal to
-:func:`~emcraft.symbolic.magnetic.dipole_field`) or at degree ``nmax`` (the full IGRF-13); the
+:func:`~emcraft.symbolic.magnetic.dipole_field`) or at degree ``nmax`` (the full IGRF-14); the
 torque on the body is ``m_B x b_B`` (:func:`emcraft.symbolic.wheels.magnetic_torque`). Canuto et al.
 (2018), Ch 4.6 (magnetic field), Ch 9.7 (magnetic torquers).
 """
@@ -53,7 +53,7 @@ def field_environment(
     nmax : int
         IGRF truncation degree (``field="igrf"``).
     year : float
-        Decimal year of the IGRF-13 coefficients.
+        Decimal year of the IGRF-14 coefficients.
 
     Returns
     -------
@@ -69,7 +69,7 @@ def field_environment(
     r_N = a * (ca.cos(n * t) * ca.DM(P) + ca.sin(n * t) * ca.DM(Q))
     if field not in ("dipole", "igrf"):
         raise ValueError(f"field: expected 'dipole' or 'igrf', got {field!r}")
-    # the tilted dipole is the IGRF-13 expansion truncated at degree 1 (equal to dipole_field, tested)
+    # the tilted dipole is the IGRF-14 expansion truncated at degree 1 (equal to dipole_field, tested)
     b_N = igrf_field_inertial(r_N, theta0 + OMEGA_EARTH * t, year, 1 if field == "dipole" else nmax)
     q = symbols([f"q_in_{k}" for k in range(4)])
     m = symbols(DIPOLE_INPUTS)

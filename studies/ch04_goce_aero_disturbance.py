@@ -14,7 +14,7 @@ The aerodynamic yaw torque is restoring (weathercock stability from the rear fin
 in this hyperthermal C_D model, ~2.6 uN m at 1 deg; the linear stiffness of the same panels with thermal
 motion and diffuse re-emission, Sentman, is reported: 7.2e-3 pitch / 3.8e-3 yaw N m/rad at the
 orbit-mean density), and solar radiation
-pressure on the same panels (conical shadow, low-precision Sun) stays below 5 % of the drag; the IGRF-13
+pressure on the same panels (conical shadow, low-precision Sun) stays below 5 % of the drag; the IGRF-14
 field along the orbit lies in 15-65 uT (measured 20.7-58.4 uT). Measured
 (full run, 32 orbits, seeds 1-4): mean drag 4.2-4.3 mN, fit 0.48-0.67 dB RMS and 1.5-2.0 dB worst bin,
 SRP ~36 uN (0.8 % of the drag, always sunlit in this dusk-dawn geometry); quick run (16 orbits, seeds
@@ -164,12 +164,12 @@ def run(cfg: Config) -> StudyResult:
     res.add("srp_torque_max_uNm", float(np.max(np.abs(tau_srp)) * 1e6), "uN m", "largest SRP torque component")
     res.add("srp_to_drag", float(np.mean(np.linalg.norm(f_srp, axis=1)) / np.mean(drag)), "-", "mean |SRP| / mean drag")
 
-    # geomagnetic field along the orbit (IGRF-13) and the torque of a residual dipole (proposal: 1 A m^2 on x)
+    # geomagnetic field along the orbit (IGRF-14) and the torque of a residual dipole (proposal: 1 A m^2 on x)
     theta = earth_angle(cfg.epoch_jd + tg / 86400.0)
     year = 2000.0 + (cfg.epoch_jd - 2451545.0) / 365.25
     B_B = np.einsum("nij,nj->ni", dcm_BN, igrf_field_inertial(r, theta, year))
     Bn = np.linalg.norm(B_B, axis=1)
-    res.add("field_range_uT", [float(Bn.min() * 1e6), float(Bn.max() * 1e6)], "uT", "IGRF-13 |B| along the orbit")
+    res.add("field_range_uT", [float(Bn.min() * 1e6), float(Bn.max() * 1e6)], "uT", "IGRF-14 |B| along the orbit")
     tau_m = magnetic_torque(np.array([cfg.residual_dipole, 0.0, 0.0]), B_B)
     res.add("residual_dipole_torque_max_uNm", float(np.max(np.abs(tau_m)) * 1e6), "uN m", "x residual dipole torque")
 

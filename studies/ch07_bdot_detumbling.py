@@ -2,7 +2,7 @@
 
 Truth (closed-loop engine, :class:`emcraft.sim.closed_loop.ClosedLoop`): the GOCE-like rigid body
 (``J_B`` of the launch mass-properties file, ``J_min = 173.8 kg m^2`` about the long axis) on a 255 km
-circular orbit inclined 96.7 deg, in the IGRF-13 (2020) tilted-dipole field, driven by three orthogonal
+circular orbit inclined 96.7 deg, in the IGRF-14 (2020) tilted-dipole field, driven by three orthogonal
 torquers of 400 A m^2 each (``m_B x b_B``). Sensor: the magnetometer of
 :class:`emcraft.symbolic.sensors.Magnetometer` (50 nT white noise) at the 1 s control period. Onboard law
 (Avanzini & Giulietti, JGCD 35(4) 2012, doi:10.2514/1.53074)
@@ -27,7 +27,7 @@ the values measured (quick and full runs: the same scenario; the full run adds t
   ~2 n rotation with the field about the large pitch/yaw inertias];
 - the dipole never exceeds 400 A m^2 per axis, and a 4x smaller gain is slower: with ``k_opt / 4`` the
   rate has not settled below 0.3 deg/s after 3 orbits;
-- the same thresholds hold when the truth field is the full IGRF-13 expansion to degree 13
+- the same thresholds hold when the truth field is the full IGRF-14 expansion to degree 13
   (:func:`emcraft.symbolic.magnetic.igrf_field`; up to 36 deg from the dipole direction along this orbit)
   with the same gain [0.5 deg/s from 7880 s, 0.3 deg/s from 12 660 s].
 
@@ -81,13 +81,13 @@ class Config:
     orbits : float
         Simulated time in orbital periods.
     field : {"dipole", "igrf"}
-        Truth field model (the tilted dipole is the first IGRF-13 degree).
+        Truth field model (the tilted dipole is the first IGRF-14 degree).
     gain_factors : tuple of float
         Multiples of the optimal gain also simulated (quasi-minimum-time claim).
     mag_sigma : float
         Magnetometer white noise [T].
     igrf_nmax : int
-        Degree of the full IGRF-13 field of an extra k_opt run (0: none).
+        Degree of the full IGRF-14 field of an extra k_opt run (0: none).
     """
 
     alt_km: float = goce("mean_altitude_km")
@@ -214,7 +214,7 @@ def run(cfg: Config) -> StudyResult:
         wn = np.linalg.norm(ds["x"].sel(x_channel=list(RATE_STATES)).values, axis=1)
         for thr, tag in ((0.3, "0p3"), (0.5, "0p5")):
             res.add(
-                f"t_below_{tag}_igrf", _settle_time(t, wn, thr * DEG), "s", f"k_opt, IGRF-13 to degree {cfg.igrf_nmax}"
+                f"t_below_{tag}_igrf", _settle_time(t, wn, thr * DEG), "s", f"k_opt, IGRF-14 to degree {cfg.igrf_nmax}"
             )
         traces["igrf"] = (t, np.rad2deg(wn))
     res.add("orbital_period", period, "s")
@@ -234,8 +234,8 @@ def check(result: StudyResult) -> list:
         ),
     ]
     if "t_below_0p3_igrf" in result.metrics:
-        out.append(claim("IGRF-13 truth: time below 0.3 deg/s (k_opt)", result["t_below_0p3_igrf"], "<=", 3 * P, "s"))
-        out.append(claim("IGRF-13 truth: time below 0.5 deg/s (k_opt)", result["t_below_0p5_igrf"], "<=", 2 * P, "s"))
+        out.append(claim("IGRF-14 truth: time below 0.3 deg/s (k_opt)", result["t_below_0p3_igrf"], "<=", 3 * P, "s"))
+        out.append(claim("IGRF-14 truth: time below 0.5 deg/s (k_opt)", result["t_below_0p5_igrf"], "<=", 2 * P, "s"))
     if 0.25 in result.data["factors"]:
         capped = min(result["t_below_0p3_x0.25"], 3 * P + 1.0)  # never settled: the run length + 1 s
         out.append(
@@ -254,7 +254,7 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     tags = ("opt", *[f"x{f:g}" for f in result.data["factors"]]) + (("igrf",) if "igrf" in tr else ())
     for tag in tags:
         t, wn = tr[tag]
-        lab = {"opt": "k_opt (dipole)", "igrf": "k_opt (IGRF-13)"}.get(tag, f"{tag[1:]} k_opt")
+        lab = {"opt": "k_opt (dipole)", "igrf": "k_opt (IGRF-14)"}.get(tag, f"{tag[1:]} k_opt")
         axes[0].semilogy(t / P, wn, ls="--" if tag == "igrf" else "-", label=lab)
     axes[0].axhline(0.3, color="k", ls="--", lw=0.8, label="0.3 deg/s")
     axes[0].axhline(0.5, color="gray", ls=":", lw=0.8, label="0.5 deg/s")

@@ -2,7 +2,7 @@
 
 Truth (closed-loop engine :class:`emcraft.sim.closed_loop.ClosedLoop`): the GOCE-like rigid body with four
 reaction wheels on the standard pyramid (:func:`emcraft.symbolic.rigid_body.rigid_body_model`,
-``n_wheels=4``) on the 255 km, 96.7 deg circular orbit in the IGRF-13 tilted-dipole field, with three
+``n_wheels=4``) on the 255 km, 96.7 deg circular orbit in the IGRF-14 tilted-dipole field, with three
 400 A m^2 torquers (``studies/_leo_magnetic.py``), inertially pointed, under a body-fixed torque
 ``tau_d_B = c + a sin(n t + phi)`` (``c = (2, -5, 3) 1e-4 N m``, ``a = (1, 3, 2) 1e-4 N m``: a secular
 momentum build-up of 2.4 N m s per orbit on y without dumping). Sensors: star tracker (2 / 15 arcsec,

@@ -1,4 +1,4 @@
-"""Planetary magnetic field: IGRF-13 spherical harmonics, the tilted dipole, magnetic torque (Ch 4.6).
+"""Planetary magnetic field: IGRF-14 spherical harmonics, the tilted dipole, magnetic torque (Ch 4.6).
 
 The field is ``B = -grad V`` with the scalar potential (Schmidt semi-normalised Gauss coefficients
 ``g_n^m, h_n^m`` in nT, reference radius ``a = 6371.2 km``)
@@ -12,11 +12,13 @@ potential has the same form once the Schmidt coefficients are converted to unnor
 ``sqrt(2 (n-m)!/(n+m)!)``, ``m > 0``). So it is one CasADi expression, valid at the poles, and works on
 numpy batches through ``dual``.
 
-Coefficients: IGRF-13 (Alken et al. 2021, Earth Planets Space 73, 49), shipped as
-``symbolic/data/igrf13.shc`` (source and epochs in its header), linearly interpolated in time between
-the 5-year epochs (the IGRF convention); 2020-2025 uses the predicted secular variation.
+Coefficients: IGRF-14 (IAGA Working Group V-MOD, December 2024; DOI 10.5281/zenodo.14012302), shipped
+as ``symbolic/data/igrf14.shc`` (source, licence and epochs in its header), linearly interpolated in
+time between the 5-year epochs (the IGRF convention); 2025-2030 uses the predicted secular variation.
+Valid 1900.0-2030.0: other dates raise :class:`~emcraft.symbolic.errors.InputError` (a later IGRF
+generation is needed, not an extrapolation). :func:`decimal_year` converts a Julian date.
 
-Reference values: NOAA NCEI Geomagnetic Calculator (model IGRF2020), see the tests.
+Reference values: ppigrf (an independent implementation, at test time) and the NOAA NCEI calculator.
 Canuto et al. (2018), Ch 4.6 (magnetic field and torque).
 """
 
@@ -38,12 +40,15 @@ IGRF_REFERENCE_RADIUS = 6371200.0
 """IGRF reference radius ``a`` [m]."""
 
 IGRF_NMAX = 13
-"""Maximum degree of IGRF-13."""
+"""Maximum degree of IGRF-14."""
+
+IGRF_GENERATION = 14
+"""Generation of the shipped IGRF coefficients."""
 
 NT = 1e-9
 """One nanotesla [T]."""
 
-_SHC = Path(__file__).with_name("data") / "igrf13.shc"
+_SHC = Path(__file__).with_name("data") / "igrf14.shc"
 
 WGS84_A = 6378137.0
 """WGS-84 semi-major axis [m]."""
@@ -73,13 +78,40 @@ def _table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return years, g, h
 
 
+def igrf_validity() -> tuple[float, float]:
+    """First and last decimal year of the shipped IGRF coefficients (``(1900.0, 2030.0)`` for IGRF-14)."""
+    years = _table()[0]
+    return float(years[0]), float(years[-1])
+
+
+def decimal_year(jd) -> float | np.ndarray:
+    """Decimal year of a Julian date: ``year + (jd - jd(1 Jan 0h)) / (days in that year)``.
+
+    Parameters
+    ----------
+    jd : float or array_like [day]
+        Julian date (UTC or TT: the 69 s difference is 2e-6 yr, 1e-4 nT of secular variation).
+
+    Returns
+    -------
+    float or numpy.ndarray [yr], e.g. 2026.9671 for 2026-12-20 0h (the argument of the IGRF functions).
+    """
+    from .timescales import calendar_from_jd, julian_date
+
+    year = np.asarray(calendar_from_jd(jd)[0])
+    j0 = np.asarray(julian_date(year, 1, 1))
+    j1 = np.asarray(julian_date(year + 1, 1, 1))
+    out = year + (np.asarray(jd, float) - j0) / (j1 - j0)
+    return float(out) if out.ndim == 0 else out
+
+
 def igrf_coefficients(year: float) -> tuple[np.ndarray, np.ndarray]:
-    """IGRF-13 Gauss coefficients at a decimal year, linearly interpolated between epochs.
+    """IGRF-14 Gauss coefficients at a decimal year, linearly interpolated between epochs.
 
     Parameters
     ----------
     year : float
-        Decimal year in ``[1900.0, 2025.0]`` (e.g. 2020.5 is 1 July 2020).
+        Decimal year in ``[1900.0, 2030.0]`` (e.g. 2026.5 is 2 July 2026; :func:`decimal_year`).
 
     Returns
     -------
@@ -89,18 +121,19 @@ def igrf_coefficients(year: float) -> tuple[np.ndarray, np.ndarray]:
     Raises
     ------
     InputError
-        ``year`` outside the validity of IGRF-13 or not finite.
+        ``year`` outside the validity of IGRF-14 (1900.0-2030.0) or not finite.
 
     Notes
     -----
-    Alken et al. (2021), IGRF-13; values at 2020.0: ``g10 = -29404.8``, ``g11 = -1450.9``,
-    ``h11 = 4652.5`` nT.
+    IGRF-14 (IAGA V-MOD 2024); values at 2025.0: ``g10 = -29350.0``, ``g11 = -1410.3``, ``h11 = 4545.5``
+    nT (DGRF 2020.0: ``-29403.41, -1451.37, 4653.35``).
     """
     y = float(check_finite("year", year))
     years, g, h = _table()
     if y < years[0] or y > years[-1]:
         raise InputError(
-            f"year: IGRF-13 is defined for {years[0]:.1f}-{years[-1]:.1f}, got {y}; use a newer IGRF generation"
+            f"year: IGRF-{IGRF_GENERATION} is defined for {years[0]:.1f}-{years[-1]:.1f}, got {y}; a date "
+            "outside it needs another IGRF generation (replace symbolic/data/igrf14.shc), not an extrapolation"
         )
     k = min(int(np.searchsorted(years, y, side="right")) - 1, len(years) - 2)
     w = (y - years[k]) / (years[k + 1] - years[k])
@@ -168,7 +201,7 @@ def igrf_field_expr(r_BE_E, year, nmax):
 
 
 def igrf_field(r_BE_E, year: float = 2020.0, nmax: int = IGRF_NMAX):
-    """IGRF-13 magnetic field in Earth-fixed Cartesian components.
+    """IGRF-14 magnetic field in Earth-fixed Cartesian components.
 
     Parameters
     ----------
@@ -186,11 +219,11 @@ def igrf_field(r_BE_E, year: float = 2020.0, nmax: int = IGRF_NMAX):
     Raises
     ------
     InputError
-        ``year`` outside 1900-2025, ``nmax`` not in 1..13, NaN position.
+        ``year`` outside 1900.0-2030.0, ``nmax`` not in 1..13, NaN position.
 
     Notes
     -----
-    Montenbruck & Gill (2000), Sec. 3.2.5 recursion; Alken et al. (2021) coefficients; Canuto et al.
+    Montenbruck & Gill (2000), Sec. 3.2.5 recursion; IGRF-14 coefficients; Canuto et al.
     (2018), Ch 4.6. Rotate to inertial components with the Earth rotation angle of the epoch.
     """
     _check_nmax(nmax)
@@ -205,7 +238,7 @@ def igrf_field_inertial_expr(r_BN_N, theta, year, nmax):
 
 
 def igrf_field_inertial(r_BN_N, theta, year: float = 2020.0, nmax: int = IGRF_NMAX):
-    """IGRF-13 field in inertial components from an inertial position and the Earth angle.
+    """IGRF-14 field in inertial components from an inertial position and the Earth angle.
 
     Parameters
     ----------
@@ -273,7 +306,7 @@ def _geodetic_to_ecef(lat, lon, h):
 
 
 def igrf_ned(lat_deg, lon_deg, alt_m, year: float = 2020.0, nmax: int = IGRF_NMAX) -> np.ndarray:
-    """IGRF-13 field in local geodetic North-East-Down components at WGS-84 geodetic coordinates.
+    """IGRF-14 field in local geodetic North-East-Down components at WGS-84 geodetic coordinates.
 
     Parameters
     ----------
@@ -311,7 +344,10 @@ def igrf_ned(lat_deg, lon_deg, alt_m, year: float = 2020.0, nmax: int = IGRF_NMA
 __all__ = [
     "IGRF_REFERENCE_RADIUS",
     "IGRF_NMAX",
+    "IGRF_GENERATION",
     "NT",
+    "igrf_validity",
+    "decimal_year",
     "WGS84_A",
     "WGS84_F",
     "igrf_coefficients",

@@ -20,7 +20,7 @@ def test_bdot_quick(tmp_path):
 
 
 def test_leo_field_environment():
-    """The study plant's field: the dipole equals IGRF-13 to degree 1; magnitudes of a 255 km orbit."""
+    """The study plant's field: the dipole equals IGRF-14 to degree 1; magnitudes of a 255 km orbit."""
     from emcraft.studies._leo_magnetic import field_along_orbit, field_environment
 
     t = np.linspace(0.0, 5400.0, 50)

@@ -1,4 +1,6 @@
-"""Sun position, Earth shadow, IGRF-13 and the tilted dipole (Ch 4.5-4.6) against published values."""
+"""Sun position, Earth shadow, IGRF-14 and the tilted dipole (Ch 4.5-4.6) against published values."""
+
+import datetime
 
 import casadi as ca
 import numpy as np
@@ -9,18 +11,24 @@ from emcraft.symbolic.codegen import round_trip
 from emcraft.symbolic.constants import AU, R_EARTH
 from emcraft.symbolic.magnetic import (
     NT,
+    decimal_year,
     dipole_field,
     igrf_coefficients,
     igrf_dipole,
     igrf_field,
     igrf_ned,
+    igrf_validity,
     magnetic_torque,
 )
 from emcraft.symbolic.sun import R_SUN, shadow_conical, shadow_cylindrical, sun_position
+from emcraft.symbolic.timescales import julian_date
 
 # NOAA NCEI Geomagnetic Calculator, model IGRF2020 (calculator version 0.5.1.11), 2020.0, 5 km above the
 # WGS-84 ellipsoid, geodetic latitude/longitude [deg] -> north X, east Y, down Z [nT] (0.1 nT printed);
 # the grid published with the ppigrf test suite (klaundal/ppigrf, test/data/2020-01-01/b_{n,e,z}.csv).
+# That calculator used IGRF-13 (IGRF 2020.0, a provisional model); IGRF-14 replaced it by the definitive
+# DGRF 2020.0 (g10 -29404.8 -> -29403.41 nT, ...), which moves these values by up to 6.3 nT.
+NCEI_2020_REVISION_NT = 7.0
 NCEI_2020 = [
     (80.0, 0.0, 6560.4, -151.6, 54497.7),
     (80.0, 100.0, 1707.5, 1167.5, 58517.5),
@@ -63,11 +71,17 @@ def test_shadow_cases():
     assert abs(nu_ann - (1 - b**2 / a**2)) < 1e-9
 
 
-def test_igrf13_coefficients_reference():
+def test_igrf14_coefficients_reference():
+    # IGRF-14 table (IAGA V-MOD 2024): IGRF 2025.0 and DGRF 2020.0 dipole terms [nT]
+    g, h = igrf_coefficients(2025.0)
+    assert (g[1, 0], g[1, 1], h[1, 1]) == (-29350.0, -1410.3, 4545.5)
     g, h = igrf_coefficients(2020.0)
-    assert (g[1, 0], g[1, 1], h[1, 1]) == (-29404.8, -1450.9, 4652.5)  # nT, IGRF-13 (docs/REFERENCE.md)
-    g15, _ = igrf_coefficients(2017.5)  # halfway between DGRF 2015 (-29441.46) and IGRF 2020
-    assert abs(g15[1, 0] - 0.5 * (-29441.46 - 29404.8)) < 1e-9
+    assert (g[1, 0], g[1, 1], h[1, 1]) == (-29403.41, -1451.37, 4653.35)
+    g15, _ = igrf_coefficients(2017.5)  # halfway between DGRF 2015 (-29441.46) and DGRF 2020
+    assert abs(g15[1, 0] - 0.5 * (-29441.46 - 29403.41)) < 1e-9
+    g28, _ = igrf_coefficients(2027.5)  # halfway along the predicted secular variation to 2030.0 (-29287.0)
+    assert abs(g28[1, 0] - 0.5 * (-29350.0 - 29287.0)) < 1e-9
+    assert igrf_validity() == (1900.0, 2030.0)
     m = igrf_dipole(2020.0)
     tilt = np.degrees(np.arccos(-m[2] / np.linalg.norm(m)))
     lon = np.degrees(np.arctan2(-m[1], -m[0]))
@@ -77,9 +91,37 @@ def test_igrf13_coefficients_reference():
 @pytest.mark.parametrize("lat, lon, X, Y, Z", NCEI_2020)
 def test_igrf_against_ncei_calculator(lat, lon, X, Y, Z):
     b = igrf_ned(lat, lon, 5000.0, 2020.0) / NT
-    assert abs(b[0] - X) < 1.0 and abs(b[2] - Z) < 1.0  # nT
+    assert abs(b[0] - X) < NCEI_2020_REVISION_NT and abs(b[2] - Z) < NCEI_2020_REVISION_NT  # nT
     if Y is not None:
-        assert abs(b[1] - Y) < 1.0
+        assert abs(b[1] - Y) < NCEI_2020_REVISION_NT
+
+
+def test_decimal_year():
+    assert decimal_year(julian_date(2026, 12, 20)) == pytest.approx(2026 + 353 / 365, abs=1e-12)
+    assert decimal_year(julian_date(2024, 7, 2)) == pytest.approx(2024 + 183 / 366, abs=1e-12)  # leap year
+    np.testing.assert_allclose(decimal_year(np.array([julian_date(2000, 1, 1), julian_date(2030, 1, 1)])), [2000, 2030])
+
+
+@pytest.mark.parametrize(
+    "when",
+    [
+        datetime.datetime(1965, 3, 1),
+        datetime.datetime(2003, 6, 15, 12),
+        datetime.datetime(2024, 12, 31, 18),
+        datetime.datetime(2026, 12, 20),  # "today" for this suite: past the IGRF-13 validity
+        datetime.datetime(2029, 12, 31),
+    ],
+)
+def test_igrf_against_ppigrf(when):
+    """IGRF-14 field against the independent ppigrf implementation (IAGA-VMOD), < 1 nT per component."""
+    ppigrf = pytest.importorskip("ppigrf")
+    lat = np.array([45.0, -60.0, 0.5, 89.9, -33.0])
+    lon = np.array([10.0, -75.0, 150.0, 20.0, 200.0])
+    alt_km = np.array([400.0, 0.0, 1000.0, 255.0, 36000.0])
+    Be, Bn, Bu = (np.ravel(v) for v in ppigrf.igrf(lon, lat, alt_km, when))
+    jd = julian_date(when.year, when.month, when.day, when.hour)
+    mine = igrf_ned(lat, lon, alt_km * 1e3, decimal_year(jd)) / NT
+    np.testing.assert_allclose(mine, np.column_stack([Bn, Be, -Bu]), rtol=0, atol=1.0)
 
 
 def test_igrf_is_a_potential_field_and_dipole_limit():
@@ -101,8 +143,12 @@ def test_igrf_is_a_potential_field_and_dipole_limit():
 def test_magnetic_torque_and_errors():
     tau = magnetic_torque([400.0, 0, 0], [0, 3e-5, 0])
     np.testing.assert_allclose(tau, [0, 0, 400 * 3e-5], rtol=1e-15)
-    with pytest.raises(InputError, match="year: IGRF-13 is defined for 1900.0-2025.0"):
-        igrf_coefficients(2030.0)
+    igrf_coefficients(2030.0)  # the last epoch of IGRF-14 is valid
+    for year in (2030.01, 1899.9):
+        with pytest.raises(InputError, match="year: IGRF-14 is defined for 1900.0-2030.0"):
+            igrf_coefficients(year)
+    with pytest.raises(InputError, match="year: IGRF-14"):
+        igrf_ned(0.0, 0.0, 0.0, decimal_year(julian_date(2030, 6, 1)))
     with pytest.raises(InputError, match="nmax: expected an integer degree 1..13"):
         igrf_field([7e6, 0, 0], 2020.0, 14)
     with pytest.raises(InputError, match="lat_deg: geodetic latitude"):
