@@ -22,3 +22,4 @@ from .montecarlo import (
 from .integrate import Trajectory, integrate, rk4_map, roll_function, simulate_discrete
 from .requirements import RequirementResult, ape, asd_bound, mpe, pde, requirement_table, rpe
 from .spectra import Mask, asd, check_mask
+from .pil import FlightProcess

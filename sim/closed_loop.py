@@ -463,6 +463,14 @@ class ClosedLoop:
         self.name = name
         self._cache: dict = {}
 
+    def with_controller(self, controller: Controller | PythonController, name: str | None = None) -> ClosedLoop:
+        """The same loop (plant, sensors, actuators, noise) with another controller of the same signals,
+        e.g. the flight software in its own process (:class:`emcraft.sim.pil.FlightProcess`)."""
+        a = dict(self._args)
+        a["controller"] = controller
+        a["name"] = self.name if name is None else name
+        return _rebuild_loop(a)
+
     # pickling: Models hold a mappingproxy; rebuild from the constructor arguments (Functions pickle)
     def __reduce__(self):
         return (_rebuild_loop, (self._args,))

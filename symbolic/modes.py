@@ -9,7 +9,8 @@ once and exports them two ways:
 - symbolically, :meth:`ModeManager.next_mode` is a CasADi expression (``if_else`` only, no branches in
   C) that the controller step carries in its state, so the mode logic goes into the generated C with the
   rest of the onboard step; :func:`mode_flags` and :func:`select` turn the mode index into logic
-  variables and switch signals or gains.
+  variables and switch signals or gains by conditional selection (``if_else``, never
+  ``flag x option`` sums: a non-finite value in an inactive mode's branch never reaches the output).
 
 A request is granted when the requested mode is a permitted successor of the current mode and every
 entry condition of the requested mode holds; otherwise the current mode is kept (and, onboard, the
@@ -231,23 +232,40 @@ def mode_flags(mode, n_modes: int):
 
 
 def select(flags, options: Sequence):
-    """``sum_k flags[k] options[k]``: switch a signal or a gain matrix by logic variables.
+    """The option of the active mode, by conditional selection: switch a signal or a gain matrix.
+
+    Inactive options never reach the result: the CasADi expression is a chain of ``if_else`` (C
+    ``c ? a : b``), so a NaN or Inf in the option of an inactive mode does not propagate (a sum
+    ``sum_k flags[k] options[k]`` would give ``0 * NaN = NaN``). With no flag set the result is zero.
 
     Parameters
     ----------
     flags : casadi.SX or numpy.ndarray
-        Logic variables from :func:`mode_flags`, shape ``(n_modes,)``.
+        Logic variables from :func:`mode_flags`, shape ``(n_modes,)`` (a flag is set when ``> 0.5``).
     options : sequence
         One value per mode (scalars, vectors, matrices of one shape; CasADi or numeric).
+
+    Returns
+    -------
+    casadi.SX or numpy.ndarray
+        The option whose flag is set, of the options' shape.
     """
-    if len(options) != (flags.numel() if hasattr(flags, "numel") else len(flags)):
-        raise InputError(f"options: expected one option per mode ({len(options)} given)")
-    out = 0
-    for k, o in enumerate(options):
-        out = out + flags[k] * (
-            o if isinstance(o, ca.SX | ca.MX) else ca.DM(o) if isinstance(flags, ca.SX | ca.MX) else np.asarray(o)
-        )
-    return out
+    n = flags.numel() if hasattr(flags, "numel") else len(flags)
+    if len(options) != n:
+        raise InputError(f"options: expected one option per mode ({n} flags, {len(options)} options given)")
+    if isinstance(flags, ca.SX | ca.MX) or any(isinstance(o, ca.SX | ca.MX) for o in options):
+        opts = [o if isinstance(o, ca.SX | ca.MX) else ca.DM(np.asarray(o, dtype=float)) for o in options]
+        shape = opts[0].shape
+        if any(o.shape != shape for o in opts):
+            raise InputError(f"options: expected one shape for all modes, got {[o.shape for o in opts]}")
+        out = ca.SX.zeros(*shape) if not any(isinstance(o, ca.MX) for o in opts) else ca.MX.zeros(*shape)
+        for k in reversed(range(n)):
+            out = ca.if_else(flags[k] > 0.5, opts[k], out)
+        return out
+    on = [k for k in range(n) if float(flags[k]) > 0.5]
+    if not on:
+        return np.zeros_like(np.asarray(options[0], dtype=float))
+    return np.asarray(options[on[0]], dtype=float)
 
 
 __all__ = ["Condition", "Mode", "Decision", "ModeManager", "mode_flags", "select"]

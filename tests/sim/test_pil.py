@@ -1,0 +1,62 @@
+"""Processor in the loop: the exported flight software in a child process equals the in-process step."""
+
+import zlib
+
+import numpy as np
+import pytest
+
+from emcraft.sim import FlightProcess
+from emcraft.symbolic import InputError, SolverError
+from emcraft.symbolic.codegen import PIL_MAGIC_IN, export_controller, pil_layout
+
+from .loops import simple_loop
+
+UNITS = {"pos_prev": "m", "pos_meas": "m", "pos_ref": "m", "force": "N", "vel_est": "m/s"}
+NOTES = {"*": "along x_N"}
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    loop = simple_loop()
+    return loop, export_controller(loop.controller, tmp_path_factory.mktemp("pil"), UNITS, NOTES, pil=True)
+
+
+def test_pil_loop_equals_in_process_loop(exported):
+    loop, ex = exported
+    kw = dict(x0={"pos": 0.5, "vel": -0.1}, ref=lambda t: np.array([0.2 * np.sin(0.05 * t)]), seed=4, mode="stepped")
+    ref = loop.simulate(60.0, **kw)
+    with FlightProcess(loop.controller, ex) as fsw:
+        ds = loop.with_controller(fsw.controller).simulate(60.0, **kw)
+    assert len(fsw.step_times) == 600 and 0 < np.median(fsw.step_times) < 1e-3
+    for g in ("u", "z", "out", "x"):
+        a, b = ds[g].values, ref[g].values
+        assert np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300), initial=0) <= 1e-12, g
+    assert np.ptp(ds["u"].values) > 0.1  # the loop did something
+
+
+def test_pil_frame_layout_and_refusals(exported):
+    loop, ex = exported
+    lay = pil_layout(1, 1, 1, 1, 1)
+    assert lay == {"in_doubles": 3, "out_doubles": 5, "in_bytes": 48, "out_bytes": 64}
+    header = ex.io_header.read_text()
+    assert "PD_STEP_PIL_IN_BYTES 48" in header and f"0x{PIL_MAGIC_IN:08X}u" in header and "crc32" in header
+    fsw = FlightProcess(loop.controller, ex).start()
+    zn, u, o = fsw.exchange(0.0, np.array([0.3]), np.array([0.0]))
+    ref = [np.asarray(v).ravel() for v in loop.controller.step(0.0, loop.controller.z0, [0.3], [0.0])]
+    np.testing.assert_array_equal(np.r_[zn, u, o], np.r_[ref[0], ref[1], ref[2]])
+    # a corrupted frame: the flight software answers status 2 (bad checksum) and exits
+    fin = bytearray(lay["in_bytes"])
+    fin[0:4] = PIL_MAGIC_IN.to_bytes(4, "little")
+    fin[4:8], fin[8:16] = (3).to_bytes(4, "little"), (1).to_bytes(8, "little")
+    fin[40:44] = (zlib.crc32(bytes(fin[:40])) ^ 1).to_bytes(4, "little")
+    fsw._proc.stdin.write(fin)
+    fsw._proc.stdin.flush()
+    out = fsw._read(lay["out_bytes"])
+    assert int.from_bytes(out[4:8], "little") == 2
+    with pytest.raises(SolverError, match="exited with 2"):
+        fsw.close()
+    with FlightProcess(loop.controller, ex) as fsw:
+        with pytest.raises(InputError, match="boots from its exported z0"):
+            loop.with_controller(fsw.controller).simulate(1.0, z0=[3.0], ref=[0.0], mode="stepped")
+    with pytest.raises(InputError, match="pil=True"):
+        FlightProcess(loop.controller, export_controller(loop.controller, ex.c_file.parent / "nopil", UNITS, NOTES))
