@@ -29,6 +29,10 @@ measurements, the controller state *before* its update, the latest command ``u``
 Two modes give the same numbers (a test compares every logged signal):
 
 - ``mode="stepped"``: a Python loop calling each component; any Python controller; for debugging;
+- ``mode="split"``: the plant and sensors of a tick as two compiled CasADi Functions (up to the
+  controller call, and after it), the controller any Python callable in between (a
+  :class:`PythonController`, the flight software in its own process: :mod:`emcraft.sim.pil`); the same
+  tick graph as the fused mode with the controller cut out;
 - ``mode="fused"``: the whole tick is one CasADi SX Function; ``log_every`` ticks form a frame (first
   tick logged, the others rolled with ``mapaccum``) and frames are rolled with ``mapaccum`` in chunks;
   ``compiled=True`` runs the chunk as generated C compiled with gcc
@@ -723,9 +727,13 @@ class ClosedLoop:
             Seed of the noise generator (``numpy.random.default_rng(seed)``).
         t0 : float
             Initial time [s].
-        mode : {"fused", "stepped"}
+        mode : {"fused", "stepped", "split"}
+            ``"split"``: compiled plant and sensors, the controller called from Python every controller
+            tick (any PythonController, e.g. :class:`emcraft.sim.pil.FlightProcess`; see the module
+            docstring).
         compiled : bool
-            Fused mode: run generated C compiled with gcc (cached on disk).
+            Fused mode: run generated C compiled with gcc (cached on disk); split mode: the two halves
+            (default False: the CasADi VM).
         log_every : int
             Log one tick out of ``log_every`` (decimation, both modes).
         chunk : int
@@ -761,8 +769,8 @@ class ClosedLoop:
         log_every = int(log_every)
         if n_steps % log_every:
             raise InputError(f"n_steps: {n_steps} ticks is not a multiple of log_every = {log_every}")
-        if mode not in ("fused", "stepped"):
-            raise InputError(f"mode: expected 'fused' or 'stepped', got {mode!r}")
+        if mode not in ("fused", "stepped", "split"):
+            raise InputError(f"mode: expected 'fused', 'stepped' or 'split', got {mode!r}")
         if int(chunk) != chunk or chunk < 1:
             raise InputError(f"chunk: expected a positive integer, got {chunk}")
         chunk = max(log_every, (int(chunk) // log_every) * log_every)
@@ -792,6 +800,8 @@ class ClosedLoop:
         wall = time.perf_counter()
         if mode == "stepped":
             rows = self._run_stepped(state, pv, rng, ref, float(t0), n_steps, log_every, chunk, int(seed))
+        elif mode == "split":
+            rows = self._run_split(state, pv, rng, ref, float(t0), n_steps, log_every, chunk, compiled, int(seed))
         else:
             if not isinstance(c, Controller):
                 raise ModelError(
@@ -804,7 +814,7 @@ class ClosedLoop:
         attrs = {
             "loop": self.name,
             "sim_mode": mode,  # not "mode": scipy.io.netcdf_file keeps its own .mode
-            "compiled": int(bool(compiled and mode == "fused")),
+            "compiled": int(bool(compiled and mode in ("fused", "split"))),
             "seed": int(seed),
             "T": T,
             "substeps": self.substeps,
@@ -831,8 +841,7 @@ class ClosedLoop:
     def _run_stepped(self, st, pv, rng, ref, t0, n_steps, log_every, chunk, seed):
         c, T = self.controller, self.T
         tr = self.truth
-        is_ca = isinstance(c, Controller)
-        nz, nu, nout = len(c.states), len(c.commands), len(c.diagnostics)
+        nu = len(c.commands)
         nwt = tr.nw
         p_tr = pv[0]
         x, xs, ym, z = st["x"], st["xs"], st["ym"], st["z"]
@@ -865,27 +874,7 @@ class ClosedLoop:
                 z_log = z
                 if ctrl_tick:
                     ymc = ym[self._ym_index]
-                    if is_ca:
-                        zn, un, on = c.step(t, z, ymc, R[j])
-                        zn, un, on = (np.asarray(v, dtype=float).reshape(-1) for v in (zn, un, on))
-                    else:
-                        res = c.step(t, z.copy(), ymc.copy(), R[j].copy())
-                        if not isinstance(res, tuple | list) or len(res) != 3:
-                            raise ShapeError(
-                                f"controller {c.name}: step must return (z_next, u, out), got {type(res).__name__}"
-                            )
-                        zn, un, on = (np.asarray(v, dtype=float).reshape(-1) for v in res)
-                        for nm, v, nn, names in (
-                            ("z_next", zn, nz, c.states),
-                            ("u", un, nu, c.commands),
-                            ("out", on, nout, c.diagnostics),
-                        ):
-                            if v.size != nn:
-                                raise ShapeError(
-                                    f"controller {c.name}: step output {nm} has {v.size} values, expected {nn} "
-                                    f"({list(names)}); fix the step function or the declared names"
-                                )
-                    z, u_cmd, out = zn, un, on
+                    z, u_cmd, out = _call_controller(c, t, z, ymc, R[j])
                     if self.delay:
                         buf = np.concatenate([buf[nu:], u_cmd])
                     else:
@@ -894,6 +883,45 @@ class ClosedLoop:
                     rows.append(np.concatenate([x, y, ym, z_log, u_cmd, u_app, out]))
                 x = np.asarray(self.truth_step(t, x, u_app[self._u_index], W[j, :nwt], p_tr)).reshape(-1)
                 if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
+                    raise NonFiniteError(
+                        f"{self.name}: the loop went non-finite at t = {t:g} s (tick {i}, seed {seed}); "
+                        "check the gains, the initial state and the step size"
+                    )
+            report_progress(self.name, i0 + n, n_steps)
+        return np.asarray(rows).reshape(len(rows), -1)
+
+    # ------------------------------------------------------------------ split mode
+    def _run_split(self, st, pv, rng, ref, t0, n_steps, log_every, chunk, compiled, seed):
+        c = self.controller
+        pre, post = self.split_functions(compiled)
+        carry = np.concatenate([st["x"], *st["xs"], st["ym"], st["z"], st["buf"], st["u_app"], st["u_cmd"], st["out"]])
+        P = np.concatenate(pv)
+        off = np.cumsum([0] + self._carry_sizes)
+        ns = len(self.sensors)
+        iz, iu, io = off[2 + ns], off[5 + ns], off[6 + ns]
+        nz = len(c.states)
+        nu, nout = len(c.commands), len(c.diagnostics)
+        rows = []
+        for i0 in range(0, n_steps, chunk):
+            n = min(chunk, n_steps - i0)
+            ii = np.arange(i0, i0 + n, dtype=float)
+            tt = t0 + ii * self.T
+            W = rng.standard_normal((n, self.noise_sigma.size)) * self.noise_sigma
+            R = self._ref_block(ref, tt)
+            for j in range(n):
+                i, t = i0 + j, float(tt[j])
+                clk = np.array([float(i), t])
+                z = carry[iz : iz + nz]
+                if i % self.k_ctrl == 0:
+                    ymc = np.asarray(pre(clk, carry, W[j], P), dtype=float).reshape(-1)
+                    zn, un, on = _call_controller(c, t, z, ymc, R[j])
+                else:
+                    zn, un, on = z, carry[iu : iu + nu], carry[io : io + nout]
+                cn, log = post(clk, carry, W[j], P, zn, un, on)
+                carry = np.asarray(cn, dtype=float).reshape(-1)
+                if i % log_every == 0:
+                    rows.append(np.asarray(log, dtype=float).reshape(-1))
+                if not np.all(np.isfinite(carry)):
                     raise NonFiniteError(
                         f"{self.name}: the loop went non-finite at t = {t:g} s (tick {i}, seed {seed}); "
                         "check the gains, the initial state and the step size"
@@ -913,8 +941,31 @@ class ClosedLoop:
             noise of the tick (truth disturbances then sensor disturbances, :attr:`noise_names`), ``p`` the
             concatenated parameters (:attr:`param_names`) and ``log`` the log row of the tick.
         """
-        if "tick" in self._cache:
-            return self._cache["tick"]
+        if "tick" not in self._cache:
+            self._cache["tick"] = self._tick_graph(external=False)[0]
+        return self._cache["tick"]
+
+    def split_functions(self, compiled: bool = True) -> tuple[ca.Function, ca.Function]:
+        """The tick cut at the controller call, for a controller that runs outside CasADi.
+
+        Returns
+        -------
+        (casadi.Function, casadi.Function)
+            ``pre(clock, carry, noise, p) -> y_meas`` (the controller's measurements of the tick) and
+            ``post(clock, carry, noise, p, z_next, u, out) -> (carry_next, log)`` with the controller's
+            results of the tick (ignored between controller ticks); arguments as in :meth:`tick_function`.
+            Compiled to C when ``compiled``.
+        """
+        key = ("split", compiled)
+        if key not in self._cache:
+            pre, post = self._tick_graph(external=True)[1:]
+            if compiled:
+                pre, post = compile_function(pre).function, compile_function(post).function
+            self._cache[key] = (pre, post)
+        return self._cache[key]
+
+    def _tick_graph(self, external: bool):
+        """Tick Function; with ``external`` also the pre/post halves around an external controller."""
         c, tr = self.controller, self.truth
         nz, nu = len(c.states), len(c.commands)
         nout, nym = len(c.diagnostics), len(self.measurements)
@@ -959,7 +1010,10 @@ class ClosedLoop:
             xs_next.append(sel(ds, m.dynamics(t, xs[k], us, ww[k + 1], pp[k + 1]), xs[k]) if m.nx else xs[k])
         ym_new = ca.vertcat(*ym_parts) if ym_parts else ca.SX(0, 1)
         ymc = ym_new[list(self._ym_index)] if len(self._ym_index) else ca.SX(0, 1)
-        zn, un, on = c.step(t, z, ymc, ref)
+        if external:
+            zn, un, on = ca.SX.sym("z_next", nz), ca.SX.sym("u", nu), ca.SX.sym("out", nout)
+        else:
+            zn, un, on = c.step(t, z, ymc, ref)
         z_next, u_new, out_new = sel(ct, zn, z), sel(ct, un, u_cmd), sel(ct, on, out)
         if self.delay:
             buf_next = sel(ct, ca.vertcat(_rows(buf, nu, buf.numel()), un), buf)
@@ -969,6 +1023,18 @@ class ClosedLoop:
         x_next = self.truth_step(t, x, u_app[list(self._u_index)], ww[0], pp[0])
         carry_next = ca.vertcat(x_next, *xs_next, ym_new, z_next, buf_next, u_app, u_new, out_new)
         log = ca.vertcat(x, y, ym_new, z, u_new, u_app, out_new)
+        self._carry_sizes = sizes
+        if external:
+            pre = ca.Function(f"{self.name}_pre", [clock, carry, noise, psym], [ymc], ["clock", "carry", "noise", "p"],
+                              ["y_meas"])  # fmt: skip
+            post = ca.Function(
+                f"{self.name}_post",
+                [clock, carry, noise, psym, zn, un, on],
+                [carry_next, log],
+                ["clock", "carry", "noise", "p", "z_next", "u", "out"],
+                ["carry_next", "log"],
+            )
+            return None, pre, post
         f = ca.Function(
             f"{self.name}_tick",
             [clock, carry, noise, ref, psym],
@@ -976,9 +1042,7 @@ class ClosedLoop:
             ["clock", "carry", "noise", "ref", "p"],
             ["carry_next", "log"],
         )
-        self._cache["tick"] = f
-        self._carry_sizes = sizes
-        return f
+        return f, None, None
 
     def chunk_function(self, n_frames: int, log_every: int, compiled: bool = False) -> ca.Function:
         """``n_frames`` frames of ``log_every`` ticks rolled with ``mapaccum``.
@@ -1075,6 +1139,24 @@ class ClosedLoop:
             logs.append(L.T)
             report_progress(self.name, i0 + n, n_steps)
         return np.vstack(logs)
+
+
+def _call_controller(c, t: float, z: np.ndarray, ymc: np.ndarray, r: np.ndarray):
+    """One controller step from Python (a CasADi Controller in the VM or a PythonController's callable),
+    results as flat float arrays; wrong sizes raise :class:`ShapeError`."""
+    if isinstance(c, Controller):
+        return tuple(np.asarray(v, dtype=float).reshape(-1) for v in c.step(t, z, ymc, r))
+    res = c.step(t, z.copy(), ymc.copy(), r.copy())
+    if not isinstance(res, tuple | list) or len(res) != 3:
+        raise ShapeError(f"controller {c.name}: step must return (z_next, u, out), got {type(res).__name__}")
+    zn, un, on = (np.asarray(v, dtype=float).reshape(-1) for v in res)
+    for nm, v, names in (("z_next", zn, c.states), ("u", un, c.commands), ("out", on, c.diagnostics)):
+        if v.size != len(names):
+            raise ShapeError(
+                f"controller {c.name}: step output {nm} has {v.size} values, expected {len(names)} "
+                f"({list(names)}); fix the step function or the declared names"
+            )
+    return zn, un, on
 
 
 def _hold_constant(model: Model, values: dict) -> Model:

@@ -9,7 +9,7 @@ from emcraft.sim import FlightProcess
 from emcraft.symbolic import InputError, SolverError
 from emcraft.symbolic.codegen import PIL_MAGIC_IN, export_controller, pil_layout
 
-from .loops import simple_loop
+from .loops import multirate_loop, simple_loop
 
 UNITS = {"pos_prev": "m", "pos_meas": "m", "pos_ref": "m", "force": "N", "vel_est": "m/s"}
 NOTES = {"*": "along x_N"}
@@ -21,9 +21,22 @@ def exported(tmp_path_factory):
     return loop, export_controller(loop.controller, tmp_path_factory.mktemp("pil"), UNITS, NOTES, pil=True)
 
 
-def test_pil_loop_equals_in_process_loop(exported):
+@pytest.mark.parametrize("compiled", [False, True])
+def test_split_mode_equals_fused(compiled):
+    """Multirate loop (base 0.05 s, controller 0.1 s, sensor 0.2 s, actuator lag): the split tick with the
+    controller called from Python logs the same numbers as the fused tick."""
+    loop = multirate_loop()
+    kw = dict(x0={"pos": 0.3}, ref=[0.1], seed=2, log_every=2)
+    a = loop.simulate(10.0, mode="fused", **kw)
+    b = loop.simulate(10.0, mode="split", compiled=compiled, **kw)
+    for g in ("x", "y_meas", "z", "u", "u_applied", "out"):
+        np.testing.assert_allclose(b[g].values, a[g].values, rtol=0, atol=1e-12, err_msg=g)
+
+
+@pytest.mark.parametrize("mode", ["stepped", "split"])
+def test_pil_loop_equals_in_process_loop(exported, mode):
     loop, ex = exported
-    kw = dict(x0={"pos": 0.5, "vel": -0.1}, ref=lambda t: np.array([0.2 * np.sin(0.05 * t)]), seed=4, mode="stepped")
+    kw = dict(x0={"pos": 0.5, "vel": -0.1}, ref=lambda t: np.array([0.2 * np.sin(0.05 * t)]), seed=4, mode=mode)
     ref = loop.simulate(60.0, **kw)
     with FlightProcess(loop.controller, ex) as fsw:
         ds = loop.with_controller(fsw.controller).simulate(60.0, **kw)
