@@ -15,14 +15,28 @@ _LISTENERS: list[Listener] = []
 
 
 def report(label: str, done: int, total: int) -> None:
-    """Tell the listeners that ``done`` of ``total`` units of the task ``label`` are finished."""
+    """Tell the listeners that ``done`` of ``total`` units of the task ``label`` are finished.
+
+    Parameters
+    ----------
+    label : str
+        The task (a loop's name).
+    done, total : int
+        Units finished so far and in all (ticks).
+    """
     for fn in tuple(_LISTENERS):
         fn(label, int(done), int(total))
 
 
 @contextmanager
 def listen(fn: Listener) -> Iterator[None]:
-    """Install ``fn(label, done, total)`` as a progress listener for the duration of the ``with`` block."""
+    """Install ``fn(label, done, total)`` as a progress listener for the duration of the ``with`` block.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(label: str, done: int, total: int) -> None``; cheap, never raising.
+    """
     _LISTENERS.append(fn)
     try:
         yield
