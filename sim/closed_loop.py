@@ -890,6 +890,19 @@ class ClosedLoop:
             report_progress(self.name, i0 + n, n_steps)
         return np.asarray(rows).reshape(len(rows), -1)
 
+    def _finite_masks(self) -> tuple[np.ndarray, np.ndarray]:
+        """Carry and log entries that must stay finite: all but the measurements (a sensor may deliver
+        NaN or Inf; the flight software must reject it, :mod:`emcraft.sim.faults`)."""
+        off = np.cumsum([0] + self._carry_sizes)
+        ns = len(self.sensors)
+        carry_ok = np.ones(off[-1], dtype=bool)
+        carry_ok[off[1 + ns] : off[2 + ns]] = False
+        sizes = [len(self.channels[g]) for g in GROUPS]
+        lo = int(np.sum(sizes[: GROUPS.index("y_meas")]))
+        log_ok = np.ones(int(np.sum(sizes)), dtype=bool)
+        log_ok[lo : lo + sizes[GROUPS.index("y_meas")]] = False
+        return carry_ok, log_ok
+
     # ------------------------------------------------------------------ split mode
     def _run_split(self, st, pv, rng, ref, t0, n_steps, log_every, chunk, compiled, seed):
         c = self.controller
@@ -901,6 +914,7 @@ class ClosedLoop:
         iz, iu, io = off[2 + ns], off[5 + ns], off[6 + ns]
         nz = len(c.states)
         nu, nout = len(c.commands), len(c.diagnostics)
+        carry_ok, _ = self._finite_masks()
         rows = []
         for i0 in range(0, n_steps, chunk):
             n = min(chunk, n_steps - i0)
@@ -921,7 +935,7 @@ class ClosedLoop:
                 carry = np.asarray(cn, dtype=float).reshape(-1)
                 if i % log_every == 0:
                     rows.append(np.asarray(log, dtype=float).reshape(-1))
-                if not np.all(np.isfinite(carry)):
+                if not np.all(np.isfinite(carry[carry_ok])):
                     raise NonFiniteError(
                         f"{self.name}: the loop went non-finite at t = {t:g} s (tick {i}, seed {seed}); "
                         "check the gains, the initial state and the step size"
@@ -1118,6 +1132,7 @@ class ClosedLoop:
         P = np.concatenate(pv)
         logs = []
         nx = self.truth.nx
+        carry_ok, log_ok = self._finite_masks()
         for i0 in range(0, n_steps, chunk):
             n = min(chunk, n_steps - i0)
             ii = np.arange(i0, i0 + n, dtype=float)
@@ -1128,7 +1143,7 @@ class ClosedLoop:
             cN, L = f(carry, np.vstack([ii, tt]), W.T, R.T, P)
             L = np.asarray(L, dtype=float)
             new_carry = np.asarray(cN, dtype=float).reshape(-1)
-            if not (np.all(np.isfinite(L)) and np.all(np.isfinite(new_carry))):
+            if not (np.all(np.isfinite(L[log_ok])) and np.all(np.isfinite(new_carry[carry_ok]))):
                 bad = np.argwhere(~np.all(np.isfinite(L[:nx]), axis=0))
                 tb = tt[int(bad[0, 0]) * log_every] if bad.size else tt[-1]
                 raise NonFiniteError(
