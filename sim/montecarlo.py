@@ -723,7 +723,9 @@ def _run_pool(n_workers, token, blob, mblob, unc, seed, todo, st, store_rec, max
         if not remaining:
             return startup
         ctx = mp.get_context("forkserver")
-        ex = ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx)
+        ex = ProcessPoolExecutor(
+            max_workers=n_workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+        )
         try:
             warm = [ex.submit(_warm, token, blob, mblob) for _ in range(n_workers)]
             wait(warm)
@@ -743,8 +745,62 @@ def _run_pool(n_workers, token, blob, mblob, unc, seed, todo, st, store_rec, max
                     "script must guard its entry point with `if __name__ == '__main__':`). The store keeps every "
                     "completed run: run the campaign again to resume"
                 ) from exc
+        except BaseException:  # Ctrl-C or an error here: stop the workers now, not after their current runs
+            _stop_workers(ex)
+            raise
         finally:
             ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _stop_workers(ex: ProcessPoolExecutor) -> None:
+    procs = list((getattr(ex, "_processes", None) or {}).values())  # private, but the only handle on them
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.join(timeout=5)
+
+
+def _parent_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:  # a killed parent not yet reaped by its own parent is a zombie: dead for us
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return True
+
+
+def _watch_parent(pid: int, period: float) -> None:
+    while _parent_alive(pid):
+        time.sleep(period)
+    os._exit(1)
+
+
+def _worker_init(parent_pid: int, period: float = 0.5) -> None:
+    """Start-up of a local pool worker: leave Ctrl-C to the campaign process (it stops the pool and keeps
+    the store) and exit when that process dies, even by ``kill -9``.
+
+    The workers are children of the forkserver, not of the campaign process, so on Linux the worker asks
+    for SIGKILL when its parent (the forkserver) dies (``prctl(PR_SET_PDEATHSIG)``), and everywhere a
+    daemon thread polls the campaign process every ``period`` seconds and exits when it is gone.
+    """
+    import signal
+    import sys
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    threading.Thread(target=_watch_parent, args=(parent_pid, period), daemon=True, name="parent-watchdog").start()
 
 
 def _run_dask(scheduler, token, blob, mblob, unc, seed, todo, store_rec) -> tuple[float, int]:

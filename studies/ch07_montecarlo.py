@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,7 +28,7 @@ import numpy as np
 from ..sim.montecarlo import CampaignStore, Custom, LoopRunner, Normal, UncertaintyClass, run_campaign
 from ..sim.spectra import Mask, check_mask
 from ._attitude_loop import LoopDesign, attitude_loop, initial_state, pointing_error
-from .framework import StudyResult, claim
+from .framework import StudyResult, campaign_store, claim, progress_enabled
 
 NAME = "ch07-montecarlo"
 CHAPTER = 7
@@ -40,7 +39,9 @@ CLAIM = "pointing error < 10 urad after 600 s in >= 95 % of 100 Monte Carlo runs
 class Config:
     """Campaign size and requirement.
 
-    ``store`` keeps the campaign (and lets an interrupted one resume); empty: a temporary folder.
+    ``store`` keeps the campaign (and lets an interrupted one resume); empty: ``OUT/campaign.zarr`` in the
+    output folder of ``emcraft run`` (so the same command resumes it), a temporary folder when ``run`` is
+    called directly.
     ``scheduler``: a Dask scheduler address (empty: the ``EMCRAFT_SCHEDULER`` environment variable, else
     a local pool of ``workers`` processes).
     """
@@ -141,6 +142,22 @@ class Metrics:
         }
 
 
+def campaign_name(cfg: Config) -> str:
+    """Name stored with the campaign.
+
+    Parameters
+    ----------
+    cfg : Config
+
+    Returns
+    -------
+    str
+        Includes what the runs depend on besides the seed and the uncertainty class, so a store of a run
+        with another duration or logging is refused, not mixed.
+    """
+    return f"{NAME} duration={cfg.duration:g}s log_every={cfg.log_every}"
+
+
 def run(cfg: Config) -> StudyResult:
     """Run the campaign and summarise it."""
     res = StudyResult()
@@ -151,10 +168,7 @@ def run(cfg: Config) -> StudyResult:
         to_kwargs=to_kwargs,
         simulate_kwargs={"mode": "fused", "compiled": True, "log_every": cfg.log_every},
     )
-    tmp = None
-    store = Path(cfg.store) if cfg.store else Path(tempfile.mkdtemp(prefix="ch07_mc_")) / "campaign.zarr"
-    if not cfg.store:
-        tmp = store.parent
+    store, tmp = campaign_store(cfg.store)
     try:
         s = run_campaign(
             store,
@@ -164,10 +178,10 @@ def run(cfg: Config) -> StudyResult:
             seed=cfg.seed,
             metrics=Metrics(cfg.settle),
             metric_units={"pointing_max": "rad", "pointing_rms": "rad", "wheel_momentum_max": "N m s"},
-            name=NAME,
+            name=campaign_name(cfg),
             workers=cfg.workers,
             scheduler=cfg.scheduler or os.environ.get("EMCRAFT_SCHEDULER") or None,
-            progress=True,
+            progress=progress_enabled(),
         )
         st = CampaignStore(store)
         m = st.metrics()

@@ -1,0 +1,38 @@
+"""A small campaign for the process-lifecycle tests: ``python campaign_script.py STORE N_RUNS WORKERS``.
+
+Each run sleeps 0.4 s and returns a dataset that depends only on its spec (sample and noise seed), so an
+interrupted and resumed campaign must end with the same numbers as an uninterrupted one. Prints
+``computed K`` at the end and ``interrupted`` on Ctrl-C.
+"""
+
+import sys
+import time
+
+import numpy as np
+import xarray as xr
+
+from emcraft.sim.montecarlo import Normal, UncertaintyClass, run_campaign
+
+
+def run(spec):
+    time.sleep(0.4)
+    rng = np.random.default_rng(spec.seed)
+    x = float(spec.sample["a"][0]) + rng.standard_normal(16)
+    return xr.Dataset({"x": ("time", x)}, coords={"time": np.arange(16.0)})
+
+
+def metrics(ds):
+    return {"mean": float(ds["x"].mean()), "peak": float(abs(ds["x"]).max())}
+
+
+if __name__ == "__main__":
+    store, n, workers = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    try:
+        s = run_campaign(
+            store, run, UncertaintyClass({"a": Normal([1.0], [0.1])}), n, seed=5, metrics=metrics,
+            workers=workers, progress=False, name="lifecycle",
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        print("interrupted", flush=True)
+        sys.exit(130)
+    print(f"computed {s.n_computed}", flush=True)
