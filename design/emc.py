@@ -47,14 +47,14 @@ Example (an attitude axis with a constant torque disturbance; run as a doctest i
     True
 
 Reference: Canuto et al. (2018), Ch 13.5 (ideal state feedback with disturbance rejection, state predictor,
-real control law) and Ch 14.2-14.5 (embedded model, noise estimator, control law, pole placement);
+real control law) and Sec 14.2-14.4 (embedded model, noise estimator, control law, pole placement);
 Canuto et al., Control Theory & Technology 16(4) 2018.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -574,6 +574,11 @@ class Predictor:
         return As, Bs, Cs, np.eye(em.ny)
 
 
+def _loop_states(em: EmbeddedModel, nn: int) -> list[str]:
+    """State names of the prediction-error loop (embedded-model states, then ``xn_k``), for messages."""
+    return list(em.states) + [f"xn_{k}" for k in range(nn)]
+
+
 def _as_gamma(em_T: float, gamma, f, mapping: str, n: int, what: str) -> np.ndarray:
     if (gamma is None) == (f is None):
         raise DesignError(f"{what}: give exactly one of gamma (complementary eigenvalues) or f (frequencies [Hz])")
@@ -634,7 +639,8 @@ def design_predictor(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.3-14.5. The count rule: the free gains must equal the order ``nx + nn``.
+    Canuto et al. (2018), Sec 14.3-14.4. The count rule: at least ``nx + nn`` free gains (the order); more are a
+    least-norm choice (:func:`~emcraft.design.poles.place`).
     """
     rep = observability(em.A, em.C)
     if not rep.full:
@@ -677,14 +683,13 @@ def design_predictor(
     Acl = ca.vertcat(top, ca.horzcat(-ca.mtimes(Lns, C), ca.DM(An_))) if nn else top
     free = ca.vertcat(Lfree, Nfree, Lnfree)
     g = _as_gamma(em.T, gamma, f, mapping, nx + nn, "design_predictor")
-    if free.numel() != nx + nn:
+    if free.numel() < nx + nn:
         raise DesignError(
             f"gains: the prediction loop has order {nx + nn} (nx = {nx} + {nn} estimator states) but the noise "
             f"estimator has {free.numel()} free gains ({Lfree.numel()} in L, {Nfree.numel()} in N, {Lnfree.numel()} "
-            f"in Ln); {'add noise channels or estimator states' if free.numel() < nx + nn else 'mask some gains'} "
-            "until they are equal"
+            "in Ln); add noise channels or estimator states until they are at least equal"
         )
-    res = place(Acl, free, g, what="predictor")
+    res = place(Acl, free, g, what="predictor", states=_loop_states(em, nn))
     x = res.values
     k1, k2 = Lfree.numel(), Lfree.numel() + Nfree.numel()
     L = fill(Ls, Lfree, x[:k1]) if k1 else np.zeros((nw, ny))
@@ -933,7 +938,7 @@ def noise_estimator_structure(em: EmbeddedModel, *, L_mask=None, structure: str 
     Notes
     -----
     Canuto et al. (2018), Ch 14.3 (noise estimator with static and dynamic feedback: estimator states are
-    added until the free gains equal the loop order) and Ch 14.5 (asymptotic pole placement).
+    added until the free gains equal the loop order) and Sec 14.4 (asymptotic pole placement).
     """
     kinds = ("auto", "static", "integral", "free-pole")
     if structure not in kinds:
@@ -1060,51 +1065,6 @@ def noise_estimator_structure(em: EmbeddedModel, *, L_mask=None, structure: str 
     )
 
 
-def _place_numerically_affine(Acl: ca.SX, free: ca.SX, gamma) -> PlacementResult:
-    """:func:`~emcraft.design.poles.place` for a loop whose characteristic coefficients are affine in the gains
-    only after cancellation (the free-pole SISO estimator), which ``place`` would send to Newton.
-
-    If the coefficients ``c(p)`` are numerically affine (same Jacobian at 0 and at two random points), the
-    gains solve ``J0 p = e(gamma) - c(0)`` (rows scaled by ``gbar**k`` as in ``place``, columns equilibrated,
-    with a rank check);
-    ``place`` then runs on the true loop in the deviation ``p = p* + delta`` (its Newton converges at once),
-    so the returned result is verified on the true loop. Otherwise ``place`` on the true loop.
-    """
-    from .poles import char_poly, check_gamma, target_coefficients
-
-    n = Acl.shape[0]
-    coefs = ca.vertcat(*char_poly(Acl - ca.DM.eye(n)))
-    fc = ca.Function("estimator_coefs", [free], [coefs, ca.jacobian(coefs, free)])
-    ng = free.numel()
-    g = np.sort(check_gamma(gamma))
-    if ng != n or g.size != n:
-        return place(Acl, free, gamma, what="predictor")  # place raises the count error
-    c0, J0 = (np.asarray(v.full()) for v in fc(np.zeros(ng)))
-    rng = np.random.default_rng(1)
-    for _ in range(2):
-        p = rng.normal(scale=0.3, size=ng)
-        cp, Jp = (np.asarray(v.full()) for v in fc(p))
-        tol = 1e-9 * max(1.0, float(np.abs(J0).max()), float(np.abs(cp).max()))
-        if np.abs(Jp - J0).max() > tol or np.abs(cp - c0 - J0 @ p[:, None]).max() > tol:
-            return place(Acl, free, gamma, what="predictor")
-    sc = np.exp(np.mean(np.log(g))) ** np.arange(1, n + 1)
-    Js, rhs = J0 / sc[:, None], (target_coefficients(g) - c0.reshape(-1)) / sc
-    cn = np.linalg.norm(Js, axis=0)
-    cn = np.where(cn > 0, cn, 1.0)
-    Js = Js / cn  # column equilibration: gains of very different sizes (physical units)
-    sv = np.linalg.svd(Js, compute_uv=False)
-    if sv.min() <= n * np.finfo(float).eps * max(sv.max(), 1.0) * 1e3:
-        raise DesignError(
-            f"the predictor structure cannot reach arbitrary poles: the map from the {ng} gains to the characteristic "
-            f"polynomial has singular values {np.array2string(sv, precision=3)} (rank deficient at this design "
-            "point); change the noise design or L_mask"
-        )
-    p_star = np.linalg.solve(Js, rhs) / cn
-    delta = ca.vertcat(*[ca.SX.sym(free[i].name()) for i in range(ng)])
-    res = place(ca.substitute(Acl, free, ca.DM(p_star) + delta), delta, g, what="predictor")
-    return replace(res, values=p_star + res.values, method="linear")
-
-
 def design_dynamic_predictor(
     em: EmbeddedModel,
     gamma=None,
@@ -1150,7 +1110,7 @@ def design_dynamic_predictor(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.3-14.5.
+    Canuto et al. (2018), Sec 14.3-14.4.
     """
     rep = observability(em.A, em.C)
     if not rep.full:
@@ -1163,7 +1123,7 @@ def design_dynamic_predictor(
             f"nn = {st.nn} estimator states; {st.rule}); got {g.size} poles, give {st.order}"
         )
     Acl, free, parts = _estimator_loop(em, st)
-    res = _place_numerically_affine(Acl, free, g)
+    res = place(Acl, free, g, what="predictor", states=_loop_states(em, st.nn))
     L, Nn, Lnv, An_ = (np.asarray(v.full()) for v in ca.Function("estimator_gains", [free], list(parts))(res.values))
     L, Nn, Lnv, An_ = (
         L.reshape(em.nw, em.ny),
@@ -1329,13 +1289,13 @@ def design_control_law(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 13.5 and 14.5.
+    Canuto et al. (2018), Sec 13.5 and 14.4.
     """
     from .poles import place_state_feedback
 
     nc, nd = em.nc, em.nd
     g = _as_gamma(em.T, gamma, f, mapping, nc, "design_control_law")
-    K, res = place_state_feedback(em.Ac, em.Bc, g, K_mask)
+    K, res = place_state_feedback(em.Ac, em.Bc, g, K_mask, states=list(em.controllable_states))
     Cz_ = em.Cc if Cz is None else check_finite("Cz", Cz).reshape(-1, nc)
     Cdz_ = (
         (em.Cd if Cz is None else np.zeros((Cz_.shape[0], nd)))
@@ -1440,7 +1400,9 @@ def design_reference_generator(
         names = tuple(f"{o}_target" for o in outs)
     nz = Cz_.shape[0]
     g = _as_gamma(em.T, gamma, f, mapping, nc, "design_reference_generator")
-    Kr, res = place_state_feedback(em.Ac, em.Bc, g, K_mask, what="reference generator")
+    Kr, res = place_state_feedback(
+        em.Ac, em.Bc, g, K_mask, what="reference generator", states=list(em.controllable_states)
+    )
     Mss = np.block([[em.Ac - np.eye(nc), em.Bc], [Cz_, np.zeros((nz, nu))]])
     rhs = np.vstack([np.zeros((nc, nz)), np.eye(nz)])
     sol, *_ = np.linalg.lstsq(Mss, rhs, rcond=None)
@@ -1507,7 +1469,7 @@ def assemble_controller(
     ``x_hat(i+1) = F(x_hat, u_prev, w_bar)`` with ``u_prev`` the command applied over ``[t_i, t_{i+1})``;
     ``u = law(x_hat(i+1), x_ref(i+1), u_ref(i+1))`` is applied by the simulator over
     ``[t_{i+1}, t_{i+2})`` (``delay_steps = 1``), so the one-step prediction compensates the computational
-    delay (Canuto et al. 2018, Ch 14.1, 14.5).
+    delay (Canuto et al. 2018, Sec 14.1, 14.4).
     """
     em = predictor.em
     mdl = em.model

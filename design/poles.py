@@ -1,29 +1,54 @@
-"""Asymptotic pole placement (Ch 14): complementary eigenvalues and characteristic-polynomial matching.
+"""Asymptotic pole placement: complementary eigenvalues and characteristic-polynomial matching.
 
 The EMC way of placing the eigenvalues ``lambda_k`` of a discrete loop of order ``n`` is to work with the
 **complementary eigenvalues** ``gamma_k = 1 - lambda_k``, which for a slow loop are ``gamma_k ~ 2 pi f_k T``
 (``f_k`` the "bandwidth" of the k-th pole). The characteristic polynomial of ``M = A_cl - I`` (whose
-eigenvalues are ``-gamma_k``) is built **symbolically** in the free gains with CasADi (Faddeev-LeVerrier)
+eigenvalues are ``-gamma_k``) is built symbolically in the free gains with CasADi (Faddeev-LeVerrier)
 and matched coefficient by coefficient to
 
     prod_k (g + gamma_k) = g^n + e_1(gamma) g^(n-1) + ... + e_n(gamma),
 
-``e_k`` the elementary symmetric polynomials. The gains are then the solution of ``n`` polynomial
-equations in ``n`` unknowns: when the coefficients are affine in the gains (state feedback, static
-noise estimators) a linear solve with a rank check; otherwise Newton (CasADi ``rootfinder``) from several
-starts. The achieved eigenvalues are always verified against the requested ones, also for repeated poles
-(through the Cayley-Hamilton residual ``prod_k (M + gamma_k I) = 0``, which is insensitive to the
-``eps**(1/m)`` splitting of a Jordan block).
+``e_k`` the elementary symmetric polynomials. Complex-conjugate pairs of ``gamma`` (a frequency and a
+damping, :func:`complementary_pair`) are allowed as well as real values.
+
+How :func:`place` solves it, on any loop structure (state feedback, static or dynamic noise estimator,
+masks):
+
+1. **Decoupled sub-loops.** The pattern of ``A_cl`` (entries that are nonzero or depend on a gain) is split
+   into strongly connected components; the characteristic polynomial is the product of theirs. Components
+   that share gains are solved together; a component without gains has fixed eigenvalues, which must be
+   among the requested ones (otherwise the message names the mode: uncontrollable or unobservable through
+   the free gains). The requested poles are dealt to the sub-loops in ascending ``|gamma|``, each taking
+   the next pole while it is the least filled: identical axes with the same pole set get the same poles.
+   This is what makes three identical decoupled axes with identical poles work (their joint coefficient
+   map is singular there, so no solver on the product could).
+2. **Affine coefficients** (single-input state feedback, static estimators, ...): decided numerically
+   (the Jacobian at a random point equals the one at zero), solved by one linear least-norm solve with
+   rank check (equations scaled by ``gbar**k``, gains equilibrated).
+3. **A well-conditioned eigenstructure method** for full state-feedback blocks with several inputs:
+   :func:`scipy.signal.place_poles` (Tits-Yang) through a hook given by :func:`place_state_feedback`.
+4. **Levenberg-Marquardt** (damped Gauss-Newton with least-norm steps, so more gains than poles is a
+   least-norm choice) from several starts, for the remaining polynomial structures.
+5. Every candidate is **polished** by Newton on the eigenvalues themselves (first-order eigenvalue
+   sensitivities ``w^H dA v / w^H v``) when the poles are distinct, and the most accurate one is kept.
+
+The achieved eigenvalues are always verified against the requested ones relative to ``|gamma_k|``; a
+cluster of repeated poles is compared through its mean (a perturbed Jordan block splits by
+``eps**(1/m)``, its mean stays accurate) and the Cayley-Hamilton residual ``prod_k (M + gamma_k I)``.
+A :class:`~emcraft.symbolic.errors.DesignError` is raised only when no method reaches the poles.
 
 Spreads of the ``f_k``: geometric around ``f0`` with ratio ``alpha`` (:func:`spread_geometric`) and
 log-uniform between two frequencies (:func:`spread_loguniform`).
 
-Reference: Canuto et al. (2018), Ch 14.5 (asymptotic pole placement); Canuto, Molano, Massotti,
-IEEE TCST 18(2) 2010.
+Reference: Canuto et al. (2018), Sec 6.6 (feedback implementation and pole placement), Sec 14.3-14.4
+(predictor and control law design by asymptotic pole placement); Canuto, Molano, Massotti, IEEE TCST 18(2)
+2010; Tits and Yang, IEEE TAC 41(10) 1996 (robust eigenstructure assignment).
 """
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -54,7 +79,7 @@ def spread_geometric(f0: float, alpha: float, n: int) -> np.ndarray:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.5: the spread keeps the poles real and distinct, which avoids the
+    Canuto et al. (2018), Sec 14.4: the spread keeps the poles real and distinct, which avoids the
     resonance peaks of repeated or complex poles in ``S`` and ``V``.
     """
     f0 = float(check_finite("f0", f0))
@@ -125,38 +150,119 @@ def complementary_eigenvalues(f, T: float, mapping: str = "linear") -> np.ndarra
     return check_gamma(g)
 
 
+def complementary_pair(f: float, zeta: float, T: float, mapping: str = "exp") -> np.ndarray:
+    """Complementary eigenvalues of a second-order pole pair of natural frequency ``f`` and damping ``zeta``.
+
+    Parameters
+    ----------
+    f : float
+        Natural frequency [Hz], ``> 0``.
+    zeta : float
+        Damping ratio, ``> 0``; ``zeta < 1`` gives a complex-conjugate pair, ``zeta >= 1`` two real poles.
+    T : float
+        Sampling period [s].
+    mapping : {"exp", "linear"}
+        ``"exp"``: ``gamma = 1 - exp(s T)`` (the sampled continuous pair ``s = 2 pi f (-zeta +- j
+        sqrt(1 - zeta^2))``); ``"linear"``: ``gamma = -s T`` (the book's small-``fT`` approximation).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(2,)``, complex for ``zeta < 1`` (conjugate pair, positive imaginary part first), real
+        otherwise; checked by :func:`check_gamma`.
+    """
+    f = float(check_finite("f", f))
+    zeta = float(check_finite("zeta", zeta))
+    if f <= 0:
+        raise DesignError(f"f: expected a natural frequency > 0 [Hz], got {f}")
+    if zeta <= 0:
+        raise DesignError(f"zeta: expected a damping ratio > 0 (a stable pair), got {zeta}")
+    if not np.isfinite(T) or T <= 0:
+        raise DesignError(f"T: expected a sampling period > 0 [s], got {T}")
+    w = 2 * np.pi * f
+    root = np.sqrt(complex(zeta**2 - 1))
+    s = w * np.array([-zeta - root, -zeta + root])  # zeta < 1: -zeta w -+ j w sqrt(1 - zeta^2)
+    if mapping == "exp":
+        g = 1 - np.exp(s * T)
+    elif mapping == "linear":
+        g = -s * T
+    else:
+        raise DesignError(f"mapping: expected 'exp' or 'linear', got {mapping!r}")
+    if zeta >= 1:
+        g = g.real
+    return check_gamma(g)
+
+
+def _sort_gamma(g: np.ndarray) -> np.ndarray:
+    """Ascending real part, then imaginary part (a conjugate pair stays adjacent, +imag first)."""
+    if not np.iscomplexobj(g):
+        return np.sort(g)
+    order = np.lexsort((-g.imag, np.round(g.real, 14)))
+    return g[order]
+
+
 def check_gamma(gamma) -> np.ndarray:
-    """Check complementary eigenvalues: real, finite, strictly inside (0, 1).
+    """Check complementary eigenvalues: finite; real ones strictly inside (0, 1); complex ones in conjugate
+    pairs with ``|1 - gamma| < 1`` (a stable discrete pole).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n,)``: float when every value is real, complex otherwise.
 
     Raises
     ------
     DesignError
-        A value outside (0, 1): ``gamma <= 0`` is a pole on or outside the unit circle at ``z >= 1``;
-        ``gamma >= 1`` a pole at ``z <= 0`` (dead-beat or oscillating), beyond asymptotic placement.
+        A real value outside (0, 1): ``gamma <= 0`` is a pole on or outside the unit circle at ``z >= 1``,
+        ``gamma >= 1`` a pole at ``z <= 0`` (dead-beat or oscillating), beyond asymptotic placement; a
+        complex value without its conjugate, or outside the unit circle.
     """
     g = np.asarray(gamma)
     if np.iscomplexobj(g):
-        if np.any(np.abs(g.imag) > 0):
-            raise DesignError("gamma: complementary eigenvalues must be real (asymptotic placement uses real poles)")
-        g = g.real
-    g = check_finite("gamma", g).reshape(-1)
-    bad = (g <= 0) | (g >= 1)
+        g = g.reshape(-1).astype(complex)
+        if not np.all(np.isfinite(g)):
+            raise DesignError(f"gamma: non-finite complementary eigenvalues {g}")
+        cplx = np.abs(g.imag) > 1e-14 * np.maximum(np.abs(g), 1e-300)
+        g = np.where(cplx, g, g.real + 0j)
+        if not np.any(cplx):
+            g = g.real
+        else:
+            zc = g[cplx]
+            for v in zc:
+                if np.min(np.abs(zc - np.conj(v))) > 1e-12 * abs(v):
+                    raise DesignError(
+                        f"gamma: complex complementary eigenvalue {v:.6g} without its conjugate; a real loop needs "
+                        "conjugate pairs (use complementary_pair(f, zeta, T))"
+                    )
+            out = np.abs(1 - zc) >= 1
+            if np.any(out):
+                v = zc[int(np.argmax(out))]
+                raise DesignError(
+                    f"gamma: complex complementary eigenvalue {v:.6g} gives |lambda| = {abs(1 - v):.6g} >= 1 "
+                    "(unstable); raise the damping or lower the frequency"
+                )
+            if np.any(zc.real <= 0):
+                raise DesignError(f"gamma: complex complementary eigenvalues need a positive real part, got {zc}")
+    g_real = g.real if np.iscomplexobj(g) else g
+    g_chk = check_finite("gamma", g_real).reshape(-1)
+    real_mask = ~(np.abs(np.imag(g)) > 0) if np.iscomplexobj(g) else np.ones(g_chk.size, bool)
+    bad = real_mask & ((g_chk <= 0) | (g_chk >= 1))
     if np.any(bad):
         i = int(np.argmax(bad))
         raise DesignError(
-            f"gamma: complementary eigenvalues must lie in (0, 1), got gamma[{i}] = {g[i]:.6g} "
-            f"(lambda = {1 - g[i]:.6g}); lower the frequency f_k (gamma ~ 2 pi f_k T) or shorten T"
+            f"gamma: complementary eigenvalues must lie in (0, 1), got gamma[{i}] = {g_chk[i]:.6g} "
+            f"(lambda = {1 - g_chk[i]:.6g}); lower the frequency f_k (gamma ~ 2 pi f_k T) or shorten T"
         )
-    return g
+    return np.asarray(g).reshape(-1)
 
 
 def target_coefficients(gamma) -> np.ndarray:
-    """Coefficients ``e_1..e_n`` of ``prod_k (g + gamma_k)`` (the monic leading 1 omitted), shape ``(n,)``."""
-    g = np.asarray(gamma, dtype=float).reshape(-1)
-    c = np.array([1.0])
+    """Coefficients ``e_1..e_n`` of ``prod_k (g + gamma_k)`` (the monic leading 1 omitted), shape ``(n,)``, real."""
+    g = np.asarray(gamma).reshape(-1)
+    c = np.array([1.0 + 0j])
     for gk in g:
         c = np.convolve(c, [1.0, gk])
-    return c[1:]
+    return c[1:].real.astype(float)
 
 
 def char_poly(M):
@@ -205,11 +311,11 @@ class PlacementResult:
     Attributes
     ----------
     values : numpy.ndarray
-        Solved gains, shape ``(n,)``, in the order of ``names``.
+        Solved gains, shape ``(ng,)``, in the order of ``names``.
     names : tuple of str
         Gain names (the CasADi symbol names).
     gamma : numpy.ndarray
-        Requested complementary eigenvalues, ascending, shape ``(n,)``.
+        Requested complementary eigenvalues, ascending (real part), shape ``(n,)``, real or complex.
     requested : numpy.ndarray
         ``1 - gamma``, shape ``(n,)``.
     achieved : numpy.ndarray
@@ -220,11 +326,16 @@ class PlacementResult:
     coef_error : float
         Max relative error of the characteristic coefficients (each scaled by ``gbar**k``).
     cayley_hamilton : float
-        ``||prod_k (M + gamma_k I)|| / prod_k (||M|| + gamma_k)`` at the solution (0 exactly placed).
+        ``||prod_k (M + gamma_k I)|| / prod_k (||M|| + |gamma_k|)`` at the solution (0 exactly placed).
     method : str
-        ``"linear"`` or ``"newton"``.
+        ``"linear"``, ``"robust"`` (Tits-Yang eigenstructure assignment), ``"newton"``
+        (Levenberg-Marquardt), ``"given"``; ``"+"``-joined when decoupled sub-loops used different ones.
     A_cl : numpy.ndarray
         The closed-loop matrix at the solution.
+    eig_error_rel : float
+        ``max_k |achieved_k - requested_k| / |gamma_k|`` (clusters through their mean).
+    blocks : tuple of tuple of int
+        State indices of the decoupled sub-loops that were placed separately (one block when coupled).
     """
 
     values: np.ndarray
@@ -237,6 +348,8 @@ class PlacementResult:
     cayley_hamilton: float
     method: str
     A_cl: np.ndarray = field(repr=False)
+    eig_error_rel: float = float("nan")
+    blocks: tuple[tuple[int, ...], ...] = ()
 
     def gain(self, name: str) -> float:
         """Value of one gain by name."""
@@ -245,25 +358,338 @@ class PlacementResult:
         return float(self.values[self.names.index(name)])
 
 
-def _pair(achieved: np.ndarray, requested: np.ndarray) -> tuple[np.ndarray, float]:
+def _pair(achieved: np.ndarray, requested: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Pair achieved with requested eigenvalues; errors (absolute, relative to ``|1 - requested|``) with
+    clusters of repeated requested poles compared through their mean."""
     from scipy.optimize import linear_sum_assignment
 
+    requested = np.asarray(requested, complex)
     cost = np.abs(requested[:, None] - achieved[None, :])
     r, c = linear_sum_assignment(cost)
     paired = achieved[c[np.argsort(r)]]
-    # compare clusters of repeated requested poles through their mean
-    err = 0.0
+    err = rel = 0.0
     used = np.zeros(requested.size, bool)
     for i in range(requested.size):
         if used[i]:
             continue
         grp = np.abs(requested - requested[i]) <= 1e-12 * max(1.0, abs(requested[i]))
         used |= grp
-        err = max(err, abs(np.mean(paired[grp]) - requested[i]))
-    return paired, float(err)
+        e = abs(np.mean(paired[grp]) - requested[i])
+        err = max(err, e)
+        rel = max(rel, e / max(abs(1 - requested[i]), 1e-300))
+    return paired, float(err), float(rel)
 
 
-def place(A_cl: ca.SX, gains: ca.SX, gamma, *, what: str = "loop", starts: int = 8, seed: int = 0) -> PlacementResult:
+def _np(v) -> np.ndarray:
+    return np.asarray(ca.DM(v).full())
+
+
+def _strong_blocks(fA, fdA, n: int, ng: int, rng) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Strongly connected components of the pattern of ``A_cl`` (nonzero entries or gain-dependent ones)
+    and, for each, the gains that appear inside its diagonal block."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    pts = [rng.normal(size=ng), rng.normal(size=ng)]
+    P = np.zeros((n, n), bool)
+    D = np.zeros((n * n, ng), bool)
+    for p in pts:
+        P |= np.abs(_np(fA(p))) > 0
+        if ng:
+            D |= np.abs(_np(fdA(p))) > 0
+    Dg = D.reshape(n, n, ng, order="F")  # [i, j, k]: entry (i, j) depends on gain k
+    P |= Dg.any(axis=2)
+    nc, lab = connected_components(csr_matrix(P.astype(float)), directed=True, connection="strong")
+    comps = [np.flatnonzero(lab == c) for c in range(nc)]
+    gains = [np.flatnonzero(Dg[np.ix_(s, s)].any(axis=(0, 1))) for s in comps]
+    return comps, gains
+
+
+def _merge(comps, gains):
+    """Union of components that share gains -> groups ``(states, gains)``; gain-free components apart."""
+    parent = list(range(len(comps)))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    owner: dict[int, int] = {}
+    for c, gs in enumerate(gains):
+        for k in gs:
+            if k in owner:
+                parent[root(c)] = root(owner[k])
+            else:
+                owner[int(k)] = c
+    groups: dict[int, list[int]] = {}
+    for c in range(len(comps)):
+        groups.setdefault(root(c), []).append(c)
+    out = []
+    for members in groups.values():
+        s = np.sort(np.concatenate([comps[c] for c in members]))
+        g = np.unique(np.concatenate([gains[c] for c in members])).astype(int)
+        out.append((s, g))
+    out.sort(key=lambda sg: sg[0][0])
+    return out
+
+
+def _units(g: np.ndarray) -> list[np.ndarray]:
+    """Split sorted complementary eigenvalues into real singletons and conjugate pairs."""
+    out, i = [], 0
+    while i < g.size:
+        if np.iscomplexobj(g) and g[i].imag != 0:
+            out.append(g[i : i + 2])
+            i += 2
+        else:
+            out.append(g[i : i + 1])
+            i += 1
+    return out
+
+
+def _deal(g: np.ndarray, sizes: list[int]) -> list[np.ndarray] | None:
+    """Deal the poles (ascending ``|gamma|``) to sub-loops of the given orders: each pole goes to the least
+    filled sub-loop that can take it (ties: the first). Conjugate pairs stay together."""
+    units = sorted(_units(g), key=lambda u: (float(np.abs(u[0])), float(-u[0].imag)))
+    for pairs_first in (False, True):
+        order = sorted(units, key=lambda u: -u.size) if pairs_first else units
+        got: list[list] = [[] for _ in sizes]
+        fill = [0] * len(sizes)
+        ok = True
+        for u in order:
+            cand = [b for b in range(len(sizes)) if sizes[b] - fill[b] >= u.size]
+            if not cand:
+                ok = False
+                break
+            b = min(cand, key=lambda b: (fill[b] / sizes[b], b))
+            got[b].extend(u.tolist())
+            fill[b] += u.size
+        if ok:
+            return [_sort_gamma(np.asarray(x)) for x in got]
+    return None
+
+
+def _names(states, idx) -> str:
+    return "[" + ", ".join(states[i] if states is not None else f"x{i}" for i in idx) + "]"
+
+
+class _Group:
+    """One decoupled sub-loop: numeric access to its characteristic residual and eigenvalues."""
+
+    def __init__(self, A_sub: ca.SX, g_sub: ca.SX, gamma: np.ndarray):
+        nb = A_sub.shape[0]
+        self.nb, self.ng, self.gamma = nb, g_sub.numel(), gamma
+        self.lam = 1 - gamma.astype(complex)
+        coefs = ca.vertcat(*char_poly(A_sub - ca.DM.eye(nb)))
+        gbar = float(np.exp(np.mean(np.log(np.abs(gamma)))))
+        self.scale = gbar ** np.arange(1, nb + 1)
+        resid = (coefs - ca.DM(target_coefficients(gamma))) / ca.DM(self.scale)
+        self.fr = ca.Function("place_resid", [g_sub], [resid, ca.jacobian(resid, g_sub)])
+        self.fa = ca.Function("place_acl", [g_sub], [A_sub, ca.jacobian(ca.vec(A_sub), g_sub)])
+        d = np.abs(self.lam[:, None] - self.lam[None, :]) / np.abs(gamma)[:, None]
+        np.fill_diagonal(d, np.inf)
+        self.distinct = bool(nb == 1 or d.min() > 1e-6)
+        # clusters of equal requested poles (one representative per conjugate pair) for the nodal residual
+        self.clusters = []
+        used = np.zeros(nb, bool)
+        for i in range(nb):
+            if used[i]:
+                continue
+            grp = np.abs(self.lam - self.lam[i]) <= 1e-12 * max(1.0, abs(self.lam[i]))
+            used |= grp
+            lam_i = self.lam[i]
+            if lam_i.imag < 0:
+                continue
+            others = self.lam[~grp]
+            dist = np.min(np.abs(others - lam_i)) if others.size else np.inf
+            rho = min(0.5 * dist, abs(gamma[i]))
+            self.clusters.append((lam_i, int(grp.sum()), rho, bool(lam_i.imag > 0)))
+
+    def nodal(self, x) -> np.ndarray:
+        """Real residual, one row per pole: the Taylor coefficients ``c_0..c_(m-1)`` of
+        ``det(zI - A_cl(x))`` at each requested pole of multiplicity ``m`` (real and imaginary parts for a
+        conjugate pair). Evaluating at the poles is far better conditioned than matching monomial
+        coefficients; the coefficients come from ``nb + 1`` points on a circle (exact for a polynomial of
+        degree ``nb``)."""
+        A = _np(self.fa(x)[0])
+        n = self.nb
+        eye = np.eye(n)
+        out = []
+        for lam, m, rho, cplx in self.clusters:
+            if m == 1:
+                c = np.array([np.linalg.det(lam * eye - A)])
+            else:
+                N = n + 1
+                w = np.exp(2j * np.pi * np.arange(N) / N)
+                pz = np.array([np.linalg.det((lam + rho * wq) * eye - A) for wq in w])
+                c = np.array([np.mean(pz * w ** (-k)) / rho**k for k in range(m)])
+            out.extend(c.real.tolist())
+            if cplx:
+                out.extend(c.imag.tolist())
+        return np.asarray(out)
+
+    def refine(self, x, iters: int = 8):
+        """Newton on :meth:`nodal` (forward-difference Jacobian, rows equilibrated at the start, least-norm
+        steps), kept while the relative eigenvalue error decreases. Works for repeated poles too."""
+        x = np.asarray(x, float)
+        err = self.error(x)
+        if not np.isfinite(err):
+            return x, err
+        for it in range(iters):
+            if err < 1e-14:
+                break
+            r = self.nodal(x)
+            h = 1e-7 * (np.abs(x) + np.mean(np.abs(x)) + 1e-12)
+            J = np.empty((r.size, self.ng))
+            for j in range(self.ng):
+                xp = x.copy()
+                xp[j] += h[j]
+                J[:, j] = (self.nodal(xp) - r) / h[j]
+            if it == 0:
+                rs = np.linalg.norm(np.hstack([r[:, None], J * (np.abs(x) + h)[None, :]]), axis=1)
+                rs = np.where(rs > 0, rs, 1.0)
+            cn = np.linalg.norm(J / rs[:, None], axis=0)
+            cn = np.where(cn > 0, cn, 1.0)
+            if not (np.all(np.isfinite(J)) and np.all(np.isfinite(r))):
+                break
+            d = -np.linalg.lstsq(J / rs[:, None] / cn, r / rs, rcond=1e-13)[0] / cn
+            xn = x + d
+            en = self.error(xn)
+            if not en < err:
+                break
+            x, err = xn, en
+        return x, err
+
+    def rj(self, x):
+        r, J = self.fr(x)
+        return _np(r).reshape(-1), _np(J).reshape(self.nb, self.ng)
+
+    def error(self, x) -> float:
+        A = _np(self.fa(x)[0])
+        if not np.all(np.isfinite(A)):
+            return np.inf
+        return _pair(np.linalg.eigvals(A), self.lam)[2]
+
+    def polish(self, x, iters: int = 6):
+        """Newton on the eigenvalues (distinct poles): ``d lambda_i = w_i^H dA v_i / w_i^H v_i``."""
+        import scipy.linalg as sla
+        from scipy.optimize import linear_sum_assignment
+
+        err = self.error(x)
+        if not self.distinct or not np.isfinite(err):
+            return x, err
+        w = np.abs(self.gamma)
+        for _ in range(iters):
+            if err < 1e-14:
+                break
+            A, dA = (_np(v) for v in self.fa(x))
+            ev, vl, vr = sla.eig(A, left=True, right=True)
+            r, c = linear_sum_assignment(np.abs(self.lam[:, None] - ev[None, :]))
+            c = c[np.argsort(r)]
+            ev, vl, vr = ev[c], vl[:, c], vr[:, c]
+            den = np.sum(vl.conj() * vr, axis=0)
+            Jc = np.empty((self.nb, self.ng), complex)
+            for j in range(self.ng):
+                dAj = dA[:, j].reshape(self.nb, self.nb, order="F")
+                Jc[:, j] = np.sum(vl.conj() * (dAj @ vr), axis=0) / den
+            e = (ev - self.lam) / w
+            Jc = Jc / w[:, None]
+            Jr = np.vstack([Jc.real, Jc.imag])
+            cn = np.linalg.norm(Jr, axis=0)
+            cn = np.where(cn > 0, cn, 1.0)
+            d = -np.linalg.lstsq(Jr / cn, np.concatenate([e.real, e.imag]), rcond=1e-12)[0] / cn
+            xn = x + d
+            en = self.error(xn)
+            if not en < err:
+                break
+            x, err = xn, en
+        return x, err
+
+    def lm(self, x0, iters: int = 100):
+        """Levenberg-Marquardt on the scaled coefficient residual with least-norm (SVD) damped steps."""
+        x = np.asarray(x0, float)
+        r, J = self.rj(x)
+        f = float(np.linalg.norm(r))
+        if not np.isfinite(f) or not np.all(np.isfinite(J)):
+            return None
+        mu = 1e-8
+        for _ in range(iters):
+            if f < 1e-15:
+                break
+            cn = np.linalg.norm(J, axis=0)
+            cn = np.where(cn > 0, cn, 1.0)
+            U, s, Vt = np.linalg.svd(J / cn, full_matrices=False)
+            ur = U.T @ r
+            improved = False
+            for _ in range(14):
+                d = -(Vt.T @ (s / (s**2 + mu * max(s.max(initial=0.0), 1e-300) ** 2) * ur)) / cn
+                xn = x + d
+                rn, Jn = self.rj(xn)
+                fn = float(np.linalg.norm(rn))
+                if np.isfinite(fn) and np.all(np.isfinite(Jn)) and fn < f:
+                    small = fn > 0.999 * f
+                    x, r, J, f = xn, rn, Jn, fn
+                    mu = max(mu / 10, 1e-16)
+                    improved = not small
+                    break
+                mu *= 10
+            if not improved:
+                break
+        return x
+
+
+def _solve_group(grp: _Group, hook, starts: int, rng):
+    """Candidates from every applicable method; the most accurate (relative eigenvalue error) wins."""
+    cands: list[tuple[float, np.ndarray, str]] = []
+
+    def consider(x, method):
+        if x is None or not np.all(np.isfinite(x)):
+            return np.inf
+        x, err = grp.refine(np.asarray(x, float))
+        x, err = grp.polish(x)
+        cands.append((err, x, method))
+        return err
+
+    good = 1e-11
+    r0, J0 = grp.rj(np.zeros(grp.ng))
+    cn = np.linalg.norm(J0, axis=0)
+    cn = np.where(cn > 0, cn, 1.0)
+    U, s, Vt = np.linalg.svd(J0 / cn, full_matrices=False)
+    keep = s > 1e-12 * max(s.max(initial=0.0), 1e-300)
+    x_lin = -(Vt.T[:, keep] @ ((U[:, keep].T @ r0) / s[keep])) / cn
+    scale = np.abs(x_lin) + np.mean(np.abs(x_lin)) + 1e-12
+    p = rng.normal(size=grp.ng) * scale
+    Jp = grp.rj(p)[1]
+    affine = bool(np.abs(Jp - J0).max() <= 1e-8 * max(np.abs(J0).max(), 1e-300))
+    rank = int(keep.sum())
+    info = {"affine": affine, "rank": rank, "sv": s, "u": U[:, -1] if s.size else np.zeros(0)}
+    if consider(x_lin, "linear" if affine else "newton") < good:
+        return min(cands, key=lambda c: c[0]), info
+    if hook is not None:
+        if consider(hook(grp.lam), "robust") < good:
+            return min(cands, key=lambda c: c[0]), info
+    if not affine or rank < grp.nb:
+        x0s = [x_lin] + [rng.normal(size=grp.ng) * scale for _ in range(max(starts - 1, 0))]
+        for x0 in x0s:
+            if consider(grp.lm(x0), "newton") < good:
+                break
+    if not cands:
+        return None, info
+    return min(cands, key=lambda c: c[0]), info
+
+
+def place(
+    A_cl: ca.SX,
+    gains: ca.SX,
+    gamma,
+    *,
+    what: str = "loop",
+    starts: int = 8,
+    seed: int = 0,
+    rtol: float = 1e-6,
+    states: Sequence[str] | None = None,
+    hook: Callable | None = None,
+) -> PlacementResult:
     """Solve for free gains so that ``A_cl`` has eigenvalues ``1 - gamma_k``.
 
     Parameters
@@ -272,15 +698,24 @@ def place(A_cl: ca.SX, gains: ca.SX, gamma, *, what: str = "loop", starts: int =
         Closed-loop matrix, shape ``(n, n)``, an expression of the gain symbols (any structure: state
         feedback, static or dynamic noise estimator, masks...).
     gains : casadi.SX
-        Column of the free gain symbols, ``n`` of them.
+        Column of the free gain symbols, at least ``n`` of them that move the eigenvalues; with more, the
+        solution is a least-norm (equilibrated) choice.
     gamma : array_like
-        Complementary eigenvalues, shape ``(n,)``, each in (0, 1); repeated values allowed.
+        Complementary eigenvalues, shape ``(n,)``: real in (0, 1) or complex-conjugate pairs
+        (:func:`complementary_pair`); repeated values allowed.
     what : str
         Name of the loop for messages (``"predictor"``, ``"control law"``).
     starts : int
-        Newton starting points when the coefficients are not affine in the gains.
+        Levenberg-Marquardt starting points when the coefficients are not affine in the gains.
     seed : int
-        Seed of the random starting points.
+        Seed of the random starting points and of the structure probes.
+    rtol : float
+        Largest accepted relative eigenvalue error ``|achieved - requested| / |gamma|``.
+    states : sequence of str, optional
+        State names of ``A_cl`` for messages.
+    hook : callable, optional
+        ``hook(states_idx, gains_idx, lam) -> values or None``: a method for one decoupled sub-loop (e.g.
+        :func:`place_state_feedback` passes Tits-Yang eigenstructure assignment).
 
     Returns
     -------
@@ -289,14 +724,15 @@ def place(A_cl: ca.SX, gains: ca.SX, gamma, *, what: str = "loop", starts: int =
     Raises
     ------
     DesignError
-        Number of gains different from the loop order; complementary eigenvalues outside (0, 1); a
-        structure that cannot reach the requested polynomial (rank-deficient coefficient map, e.g. an
-        uncontrollable or unobservable mode, or no real root of the polynomial equations).
+        Fewer free gains than the loop order; complementary eigenvalues invalid; a mode that no free gain
+        moves (its eigenvalue and states named: uncontrollable/unobservable through the free gains); a
+        sub-loop with fewer gains than poles; a structure that cannot reach the polynomial (rank-deficient
+        coefficient map) or for which no method reaches the poles to ``rtol``.
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.5. The equations ``c_k(gains) = e_k(gamma)`` are scaled by ``gbar**k``
-    (``gbar`` the geometric mean of ``gamma``) so that every equation has unit size.
+    Canuto et al. (2018), Sec 14.3-14.4; the methods are listed in the module docstring. The equations
+    ``c_k(gains) = e_k(gamma)`` are scaled by ``gbar**k`` (``gbar`` the geometric mean of ``|gamma|``).
     """
     if not isinstance(A_cl, ca.SX) or not isinstance(gains, ca.SX):
         raise DesignError("A_cl, gains: expected casadi.SX (matrix of the gain symbols, column of gain symbols)")
@@ -307,87 +743,100 @@ def place(A_cl: ca.SX, gains: ca.SX, gamma, *, what: str = "loop", starts: int =
     g = check_gamma(gamma)
     if g.size != n:
         raise DesignError(f"gamma: the {what} has order {n}, got {g.size} complementary eigenvalues; give {n}")
-    if ng != n:
+    if ng < n:
         raise DesignError(
-            f"gains: the {what} has order {n} but {ng} free gains; asymptotic placement needs exactly one free "
-            f"gain per eigenvalue ({'remove ' + str(ng - n) + ' gains (mask them)' if ng > n else 'add ' + str(n - ng) + ' gains (more noise channels or estimator states)'})"
+            f"gains: the {what} has order {n} but {ng} free gains; asymptotic placement needs at least one free "
+            f"gain per eigenvalue (add {n - ng} gains: more free entries, noise channels or estimator states)"
         )
-    g = np.sort(g)
+    g = _sort_gamma(g)
     names = tuple(ca.SX(gains[i]).name() for i in range(ng))
-    M = A_cl - ca.DM.eye(n)
-    coefs = ca.vertcat(*char_poly(M))
-    target = target_coefficients(g)
-    gbar = float(np.exp(np.mean(np.log(g))))
-    scale = gbar ** np.arange(1, n + 1)
-    resid = (coefs - ca.DM(target)) / ca.DM(scale)
-    J = ca.jacobian(resid, gains)
-    fJ = ca.Function("place_jac", [gains], [resid, J])
-    affine = not ca.depends_on(J, gains)
-    r0, J0 = (np.asarray(v.full()) for v in fJ(np.zeros(ng)))
-    r0 = r0.reshape(-1)
-    if affine:
-        U, s, Vt = np.linalg.svd(J0)
-        tol = max(J0.shape) * np.finfo(float).eps * max(s.max(), 1.0) * 1e3
-        if s.min() <= tol:
-            u_dir = U[:, -1]
+    rng = np.random.default_rng(seed)
+    fA = ca.Function("acl", [gains], [A_cl])
+    fdA = ca.Function("dacl", [gains], [ca.jacobian(ca.vec(A_cl), gains)])
+    comps, cgains = _strong_blocks(fA, fdA, n, ng, rng)
+    groups = _merge(comps, cgains)
+    A0 = _np(fA(np.zeros(ng)))
+    remaining = list(g)
+    movable = []
+    for s_idx, g_idx in groups:
+        if g_idx.size:
+            movable.append((s_idx, g_idx))
+            continue
+        for lam in np.linalg.eigvals(A0[np.ix_(s_idx, s_idx)]):
+            gam = 1 - lam
+            d = [abs(r - gam) for r in remaining]
+            k = int(np.argmin(d)) if d else -1
+            if k < 0 or d[k] > 1e-8 * abs(gam) + 1e-14:
+                raise DesignError(
+                    f"the {what} has a mode that no free gain moves: eigenvalue lambda = {lam:.6g} "
+                    f"(gamma = {gam:.6g}) of states {_names(states, s_idx)}; it is uncontrollable or unobservable "
+                    "through the free gains. Free gains that reach these states (mask), or add an actuator, "
+                    "sensor or noise channel on them"
+                )
+            remaining.pop(k)
+    for s_idx, g_idx in movable:
+        if g_idx.size < s_idx.size:
             raise DesignError(
-                f"the {what} structure cannot reach arbitrary poles: the map from the {ng} gains {list(names)} to the "
-                f"characteristic polynomial has rank {int(np.sum(s > tol))} < {n} (singular values "
-                f"{np.array2string(s, precision=3)}); unreachable coefficient combination "
-                f"{np.array2string(u_dir, precision=3)}. Check controllability/observability of the loop and "
-                "which entries are free"
+                f"the {what} structure cannot reach the requested poles: the sub-loop of states "
+                f"{_names(states, s_idx)} has order {s_idx.size} but only {g_idx.size} free gains move it "
+                f"({[names[k] for k in g_idx]}); free {s_idx.size - g_idx.size} more gains on these states"
             )
-        x = np.linalg.solve(J0, -r0)
-        method = "linear"
-    else:
-        try:
-            rf = ca.rootfinder(
-                "place_newton", "newton", ca.Function("rr", [gains], [resid]), {"abstol": 1e-13, "max_iter": 200}
-            )
-        except RuntimeError as exc:
+    rem = _sort_gamma(np.asarray(remaining)) if remaining else np.zeros(0)
+    dealt = _deal(rem, [s.size for s, _ in movable])
+    if dealt is None:
+        raise DesignError(
+            f"gamma: the {what} splits into decoupled sub-loops of orders {[s.size for s, _ in movable]} that cannot "
+            "share the requested conjugate pairs (a pair needs a sub-loop of order >= 2 with room); give real poles"
+        )
+    x = np.zeros(ng)
+    methods = []
+    for (s_idx, g_idx), gam_b in zip(movable, dealt):
+        others = [k for k in range(ng) if k not in set(g_idx.tolist())]
+        A_sub = A_cl[s_idx.tolist(), s_idx.tolist()]
+        if others:
+            A_sub = ca.substitute(A_sub, ca.vertcat(*[gains[k] for k in others]), ca.DM.zeros(len(others)))
+        g_sub = ca.vertcat(*[gains[k] for k in g_idx])
+        grp = _Group(A_sub, g_sub, gam_b)
+        hk = None if hook is None else (lambda lam, s_=s_idx, g_=g_idx: hook(s_, g_, lam))
+        best, info = _solve_group(grp, hk, starts, rng)
+        if best is None or best[0] > rtol:
+            sub = f" (sub-loop of states {_names(states, s_idx)})" if len(movable) > 1 else ""
+            if info["rank"] < grp.nb:
+                raise DesignError(
+                    f"the {what} structure cannot reach arbitrary poles{sub}: the map from the {grp.ng} gains "
+                    f"{[names[k] for k in g_idx]} to the characteristic polynomial has rank {info['rank']} < "
+                    f"{grp.nb} (singular values {np.array2string(info['sv'], precision=3)}; structurally rank "
+                    f"deficient, unreachable coefficient combination {np.array2string(info['u'], precision=3)}). "
+                    "Check controllability/observability of the loop and which entries are free (two gains that "
+                    "only appear as a product, e.g. N and Ln of one estimator state: fix one)"
+                )
+            err = "no candidate" if best is None else f"best relative eigenvalue error {best[0]:.3g}"
             raise DesignError(
-                f"the {what} structure cannot reach arbitrary poles: the characteristic-polynomial equations in "
-                f"the gains {list(names)} are structurally rank deficient ({str(exc).splitlines()[-1][:160]}); "
-                "typically two free gains only appear as a product (e.g. N and Ln of one estimator state): fix one"
-            ) from None
-        rng = np.random.default_rng(seed)
-        x, best = None, np.inf
-        lin = None
-        try:
-            lin = np.linalg.lstsq(J0, -r0, rcond=None)[0]
-        except np.linalg.LinAlgError:
-            lin = np.zeros(ng)
-        cands = [lin, np.zeros(ng)] + [rng.normal(size=ng) * np.abs(lin).mean() for _ in range(max(starts - 2, 0))]
-        for x0 in cands:
-            try:
-                xs = np.asarray(rf(x0)).reshape(-1)
-            except RuntimeError:
-                continue
-            rn = float(np.abs(np.asarray(fJ(xs)[0]).reshape(-1)).max())
-            if np.all(np.isfinite(xs)) and rn < best:
-                x, best = xs, rn
-            if best < 1e-11:
-                break
-        if x is None or best > 1e-8:
-            raise DesignError(
-                f"the {what} structure cannot reach the requested poles: Newton on the characteristic-polynomial "
-                f"equations found no real solution from {len(cands)} starts (best scaled residual {best:.3g}). "
-                "Change which gains are free, or the spread of the poles"
+                f"the {what} structure cannot reach the requested poles{sub}: no method (linear, eigenstructure, "
+                f"Levenberg-Marquardt from {starts} starts) found a real solution ({err} > rtol {rtol:g}). "
+                "Change which gains are free, or the poles (their spread or multiplicity)"
             )
-        method = "newton"
-    A_num = np.asarray(ca.Function("acl", [gains], [A_cl])(x).full())
-    coef_err = float(np.abs(np.asarray(fJ(x)[0]).reshape(-1)).max())
+        x[g_idx] = best[1]
+        methods.append(best[2])
+    A_num = _np(fA(x))
     lam_req = 1 - g
-    ach, eig_err = _pair(np.linalg.eigvals(A_num), lam_req.astype(complex))
+    ach, eig_err, eig_rel = _pair(np.linalg.eigvals(A_num), lam_req.astype(complex))
     Mn = A_num - np.eye(n)
-    P = np.eye(n)
+    coef = np.asarray(char_poly(Mn))
+    gbar = float(np.exp(np.mean(np.log(np.abs(g)))))
+    coef_err = float(np.max(np.abs(coef - target_coefficients(g)) / gbar ** np.arange(1, n + 1)))
+    P = np.eye(n, dtype=complex)
     for gk in g:
         P = P @ (Mn + gk * np.eye(n))
     nm = np.linalg.norm(Mn, 2)
-    ch = float(np.linalg.norm(P, 2) / np.prod(nm + g))
-    if coef_err > 1e-7:
-        raise DesignError(f"the {what} placement did not converge: scaled coefficient error {coef_err:.3g}")
-    return PlacementResult(x, names, g, lam_req, ach, eig_err, coef_err, ch, method, A_num)
+    ch = float(np.linalg.norm(P, 2) / np.prod(nm + np.abs(g)))
+    if eig_rel > rtol:
+        raise DesignError(
+            f"the {what} placement did not converge: relative eigenvalue error {eig_rel:.3g} > rtol {rtol:g}"
+        )
+    method = "+".join(sorted(set(methods)))
+    blocks = tuple(tuple(int(i) for i in s) for s, _ in movable)
+    return PlacementResult(x, names, g, lam_req, ach, eig_err, coef_err, ch, method, A_num, eig_rel, blocks)
 
 
 def gain_symbols(prefix: str, shape: tuple[int, int], mask=None) -> tuple[ca.SX, ca.SX]:
@@ -407,11 +856,16 @@ def gain_symbols(prefix: str, shape: tuple[int, int], mask=None) -> tuple[ca.SX,
         Shape ``shape``.
     free : casadi.SX
         Column of the free symbols, row-major order.
+
+    Raises
+    ------
+    ShapeError
+        A mask of another shape (the message names the gain and the expected shape).
     """
     r, c = shape
     m = np.ones(shape, bool) if mask is None else np.asarray(mask) != 0
     if m.shape != (r, c):
-        raise ShapeError(f"mask of {prefix}: expected shape {shape}, got {m.shape}")
+        raise ShapeError(f"mask of {prefix}: expected shape {shape} (one flag per entry of {prefix}), got {m.shape}")
     Mx = ca.SX.zeros(r, c)
     free = []
     for i in range(r):
@@ -428,7 +882,34 @@ def fill(matrix: ca.SX, free: ca.SX, values) -> np.ndarray:
     return np.asarray(ca.Function("fill", [free], [matrix])(np.asarray(values, float)).full())
 
 
-def place_state_feedback(A, B, gamma, mask=None, *, what: str = "control law") -> tuple[np.ndarray, PlacementResult]:
+def _eigenstructure_hook(a: np.ndarray, b: np.ndarray, mask: np.ndarray):
+    """Tits-Yang robust eigenstructure assignment (:func:`scipy.signal.place_poles`) for a decoupled
+    sub-loop whose block of ``K`` (the inputs that act on it x its states) is entirely free."""
+    from scipy.signal import place_poles
+
+    pos = [(i, j) for i in range(mask.shape[0]) for j in range(mask.shape[1]) if mask[i, j]]
+
+    def hook(s_idx, g_idx, lam):
+        pairs = [pos[k] for k in g_idx]
+        rows = sorted({i for i, _ in pairs})
+        cols = [int(j) for j in s_idx]
+        if set(pairs) != {(i, j) for i in rows for j in cols}:
+            return None
+        Ab, Bb = a[np.ix_(cols, cols)], b[np.ix_(cols, rows)]
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                Kb = place_poles(Ab, Bb, np.asarray(lam), method="YT", maxiter=60).gain_matrix
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        return np.array([Kb[rows.index(i), cols.index(j)] for i, j in pairs])
+
+    return hook
+
+
+def place_state_feedback(
+    A, B, gamma, mask=None, *, what: str = "control law", states: Sequence[str] | None = None, rtol: float = 1e-6
+) -> tuple[np.ndarray, PlacementResult]:
     """State feedback ``u = -K x`` giving ``A - B K`` the eigenvalues ``1 - gamma_k``.
 
     Parameters
@@ -438,12 +919,17 @@ def place_state_feedback(A, B, gamma, mask=None, *, what: str = "control law") -
     B : array_like
         Command matrix, shape ``(n, m)``.
     gamma : array_like
-        Complementary eigenvalues, shape ``(n,)``.
+        Complementary eigenvalues, shape ``(n,)``, real in (0, 1) or conjugate pairs.
     mask : array_like of bool, optional
-        Free entries of ``K`` (shape ``(m, n)``); for ``m > 1`` a mask is required so that the free
-        entries number ``n`` (e.g. a block-diagonal structure for decoupled axes).
+        Free entries of ``K`` (shape ``(m, n)``, default all free). More free entries than ``n`` are a
+        well-conditioned choice: Tits-Yang eigenstructure assignment on a fully free block, least-norm
+        otherwise. Decoupled axes (block-diagonal ``A``, ``B`` and mask) are placed axis by axis.
     what : str
         Loop name for messages.
+    states : sequence of str, optional
+        State names for messages.
+    rtol : float
+        Largest accepted relative eigenvalue error (see :func:`place`).
 
     Returns
     -------
@@ -454,7 +940,10 @@ def place_state_feedback(A, B, gamma, mask=None, *, what: str = "control law") -
     Raises
     ------
     DesignError
-        Uncontrollable pair (with the weakest direction), gain-count mismatch, unreachable structure.
+        Uncontrollable pair (the mode by its eigenvalue and the weakest direction), too few free entries,
+        a mask that cannot reach the poles.
+    ShapeError
+        A mask of another shape than ``(m, n)``.
     """
     a = check_finite("A", A)
     b = check_finite("B", B)
@@ -464,10 +953,24 @@ def place_state_feedback(A, B, gamma, mask=None, *, what: str = "control law") -
     if a.shape != (n, n):
         raise ShapeError(f"A: expected shape ({n}, {n}) matching B {b.shape}, got {a.shape}")
     rep = controllability(a, b)
-    if not rep.full:
-        raise DesignError(f"(A, B) is not controllable: {rep.describe()}; the {what} cannot place every pole")
-    Ks, free = gain_symbols("K", (m, n), mask)
-    res = place(ca.DM(a) - ca.mtimes(ca.DM(b), Ks), free, gamma, what=what)
+    # the Kalman matrix of a long chain near z = 1 is numerically rank deficient although every mode is
+    # controllable: the PBH margin (relative to ||[A B]||) decides
+    if not rep.full and rep.pbh_margin <= 1e-9 * max(float(np.linalg.norm(np.hstack([a, b]), 2)), 1e-300):
+        raise DesignError(
+            f"(A, B) is not controllable: {rep.describe(list(states) if states is not None else None)}; the {what} "
+            f"cannot move the mode lambda = {rep.weakest_mode:.6g}. Add an actuator that reaches it, or leave it "
+            "out of the controllable model"
+        )
+    if mask is not None:
+        mk = np.asarray(mask)
+        if mk.shape != (m, n):
+            raise ShapeError(f"K_mask: expected shape ({m}, {n}) (commands x states), got {mk.shape}")
+    mk = np.ones((m, n), bool) if mask is None else np.asarray(mask) != 0
+    Ks, free = gain_symbols("K", (m, n), mk)
+    res = place(
+        ca.DM(a) - ca.mtimes(ca.DM(b), Ks), free, gamma, what=what, states=states, rtol=rtol,
+        hook=_eigenstructure_hook(a, b, mk),
+    )  # fmt: skip
     return fill(Ks, free, res.values), res
 
 
@@ -475,6 +978,7 @@ __all__ = [
     "spread_geometric",
     "spread_loguniform",
     "complementary_eigenvalues",
+    "complementary_pair",
     "check_gamma",
     "target_coefficients",
     "char_poly",

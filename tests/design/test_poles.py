@@ -97,16 +97,23 @@ def test_repeated_control_poles_exact():
 
 
 def test_nonlinear_structure_newton():
-    """Two decoupled double integrators with a block-diagonal K: the coefficients are bilinear in the
-    gains (product of two quadratics); Newton must still place all four poles exactly."""
+    """Two decoupled double integrators with a block-diagonal K: the joint coefficients are bilinear in
+    the gains (product of two quadratics), but the loop splits into two sub-loops placed by a linear solve
+    each (poles dealt alternately: 0.02, 0.05 | 0.03, 0.07). Coupled axes with a block-diagonal K are a
+    genuinely polynomial structure: Levenberg-Marquardt places them."""
     A1 = np.array([[1.0, 1.0], [0.0, 1.0]])
     A = np.kron(np.eye(2), A1)
     B = np.kron(np.eye(2), np.array([[0.5], [1.0]]))
     mask = np.kron(np.eye(2), np.ones((1, 2)))
     gam = [0.02, 0.03, 0.05, 0.07]
     K, res = place_state_feedback(A, B, gam, mask)
-    assert res.method == "newton" and res.eig_error < 1e-9
+    assert res.method == "linear" and res.eig_error < 1e-9 and res.blocks == ((0, 1), (2, 3))
     assert np.all(K[mask == 0] == 0)
+    ev1 = np.sort(np.linalg.eigvals(A1 - np.array([[0.5], [1.0]]) @ K[:1, :2]).real)
+    assert np.allclose(ev1, [1 - 0.05, 1 - 0.02], atol=1e-12)
+    Bc = B @ np.array([[1.0, 0.3], [0.3, 1.0]])  # coupled inputs
+    K, res = place_state_feedback(A, Bc, gam, mask)
+    assert res.method == "newton" and res.eig_error_rel < 1e-9 and len(res.blocks) == 1
     em = normalized_chain_em(noise=("omega", "a_0", "a_1"))
     # N and Ln of one estimator state only appear as a product: structurally rank deficient
     with pytest.raises(DesignError, match="structurally rank deficient|cannot reach"):
@@ -139,5 +146,5 @@ def test_unreachable_structure():
     # structurally unreachable although the count matches: both gains act on the same row
     k = ca.SX.sym("k", 2)
     Acl = ca.DM(A) - ca.mtimes(ca.DM([[1.0], [0.0]]), ca.horzcat(k[0], k[1]))
-    with pytest.raises(DesignError, match="cannot reach"):
+    with pytest.raises(DesignError, match=r"no free gain moves: eigenvalue lambda = 1 .* states \[x1\]"):
         place(Acl, k, [0.1, 0.2])
