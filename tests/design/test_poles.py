@@ -10,13 +10,14 @@ from emcraft.design.emc import design_predictor
 from emcraft.design.poles import (
     char_poly,
     complementary_eigenvalues,
+    complementary_pair,
     place,
     place_state_feedback,
     spread_geometric,
     spread_loguniform,
     target_coefficients,
 )
-from emcraft.symbolic import DesignError
+from emcraft.symbolic import DesignError, ShapeError
 
 from ._emc_cases import normalized_chain_em
 
@@ -148,3 +149,90 @@ def test_unreachable_structure():
     Acl = ca.DM(A) - ca.mtimes(ca.DM([[1.0], [0.0]]), ca.horzcat(k[0], k[1]))
     with pytest.raises(DesignError, match=r"no free gain moves: eigenvalue lambda = 1 .* states \[x1\]"):
         place(Acl, k, [0.1, 0.2])
+
+
+def _three_axes(T=0.1, J=(2.0, 2.0, 2.0)):
+    """Three decoupled attitude axes theta, omega (states grouped per axis), torque commands."""
+    A1 = np.array([[1.0, T], [0.0, 1.0]])
+    A = np.kron(np.eye(3), A1)
+    B = np.zeros((6, 3))
+    for k, Jk in enumerate(J):
+        B[2 * k : 2 * k + 2, k] = [T**2 / (2 * Jk), T / Jk]
+    return A, B
+
+
+def test_three_identical_axes_identical_poles(capfd):
+    """The first thing a user writes: the same two poles on three identical axes. The joint coefficient
+    map is singular there (the old solver printed CasADi NaN warnings and refused); the loop splits into
+    three sub-loops, each gets the same poles, and the gains equal the single-axis closed form."""
+    A, B = _three_axes()
+    g = [0.05, 0.1]
+    mask = np.kron(np.eye(3), np.ones((1, 2)))
+    K, res = place_state_feedback(A, B, np.tile(g, 3), mask)
+    assert res.blocks == ((0, 1), (2, 3), (4, 5)) and res.eig_error_rel < 1e-12
+    K1, _ = place_state_feedback(A[:2, :2], B[:2, :1], g)
+    for k in range(3):
+        assert np.allclose(K[k, 2 * k : 2 * k + 2], K1[0], rtol=1e-12, atol=0)
+    # a full K (no mask, 18 free entries for 6 poles) is a well-conditioned choice too
+    Kf, resf = place_state_feedback(A, B, np.tile(g, 3))
+    assert resf.eig_error_rel < 1e-9
+    out = capfd.readouterr()
+    assert "WARNING" not in out.out + out.err and "NaN" not in out.out + out.err
+
+
+def test_three_axis_predictor_identical_poles():
+    """Static predictors of three identical axes (theta, omega, d per axis, noise on all, one output per
+    axis, block L): identical poles per axis, gains identical per axis."""
+    em = normalized_chain_em(noise=("theta", "omega", "a_0", "a_1"))
+    gam1 = np.array([0.02, 0.04, 0.06, 0.09])
+    pr1 = design_predictor(em, gam1)
+    A = np.kron(np.eye(3), em.A)
+    G = np.kron(np.eye(3), em.G)
+    C = np.kron(np.eye(3), em.C)
+    Ls, free = ca.SX.zeros(12, 3), []
+    for k in range(3):
+        for i in range(4):
+            s = ca.SX.sym(f"L_{4 * k + i}_{k}")
+            Ls[4 * k + i, k] = s
+            free.append(s)
+    res = place(ca.DM(A) - ca.mtimes([ca.DM(G), Ls, ca.DM(C)]), ca.vertcat(*free), np.tile(gam1, 3), what="predictor")
+    assert len(res.blocks) == 3 and res.eig_error_rel < 1e-10
+    assert np.allclose(res.values.reshape(3, 4), pr1.L.ravel(), rtol=1e-9)
+
+
+def test_complex_poles_match_control_place():
+    """A damped pair (f = 0.5 Hz, zeta = 0.7) plus a real pole on a triple integrator: K equals
+    control.place (single input: the gain is unique)."""
+    import control
+
+    T = 0.1
+    A = np.array([[1.0, T, T**2 / 2], [0.0, 1.0, T], [0.0, 0.0, 1.0]])
+    B = np.array([[T**3 / 6], [T**2 / 2], [T]])
+    gam = np.concatenate([complementary_pair(0.5, 0.7, T), [0.1]])
+    lam = 1 - gam
+    s = np.log(lam[0]) / T  # the sampled continuous pair
+    assert np.isclose(abs(s) / (2 * np.pi), 0.5) and np.isclose(-s.real / abs(s), 0.7)
+    K, res = place_state_feedback(A, B, gam)
+    assert np.allclose(K, control.place(A, B, lam), rtol=1e-9)
+    assert res.eig_error_rel < 1e-10 and np.iscomplexobj(res.gamma)
+    with pytest.raises(DesignError, match="without its conjugate"):
+        place_state_feedback(A, B, [gam[0], 0.1, 0.2])
+    with pytest.raises(DesignError, match="zeta"):
+        complementary_pair(0.5, -0.1, T)
+
+
+def test_mask_errors_name_the_argument():
+    A, B = _three_axes()
+    with pytest.raises(ShapeError, match=r"K_mask: expected shape \(3, 6\)"):
+        place_state_feedback(A, B, np.tile([0.05, 0.1], 3), np.ones((2, 6)))
+    # a mask that leaves one axis' rate without gain: that sub-loop has fewer gains than poles
+    mask = np.kron(np.eye(3), np.ones((1, 2)))
+    mask[2, 5] = 0
+    mask[0, 2] = 1  # the count is right (6), but this gain couples axes one way and moves no eigenvalue
+    with pytest.raises(DesignError, match=r"states \[x4, x5\] has order 2 but only 1 free gains"):
+        place_state_feedback(A, B, np.tile([0.05, 0.1], 3), mask)
+    # an axis without actuator: the mode is named by its eigenvalue
+    B2 = B.copy()
+    B2[:, 2] = 0
+    with pytest.raises(DesignError, match=r"not controllable.*lambda = 1"):
+        place_state_feedback(A, B2, np.tile([0.05, 0.1], 3), mask)
