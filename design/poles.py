@@ -473,6 +473,13 @@ def _names(states, idx) -> str:
     return "[" + ", ".join(states[i] if states is not None else f"x{i}" for i in idx) + "]"
 
 
+def _step(J: np.ndarray, r: np.ndarray, rcond: float) -> np.ndarray:
+    """Least-norm Gauss-Newton step ``-J^+ r`` with the columns of ``J`` equilibrated."""
+    cn = np.linalg.norm(J, axis=0)
+    cn = np.where(cn > 0, cn, 1.0)
+    return -np.linalg.lstsq(J / cn, r, rcond=rcond)[0] / cn
+
+
 class _Group:
     """One decoupled sub-loop: numeric access to its characteristic residual and eigenvalues."""
 
@@ -548,16 +555,12 @@ class _Group:
             if it == 0:
                 rs = np.linalg.norm(np.hstack([r[:, None], J * (np.abs(x) + h)[None, :]]), axis=1)
                 rs = np.where(rs > 0, rs, 1.0)
-            cn = np.linalg.norm(J / rs[:, None], axis=0)
-            cn = np.where(cn > 0, cn, 1.0)
             if not (np.all(np.isfinite(J)) and np.all(np.isfinite(r))):
                 break
-            d = -np.linalg.lstsq(J / rs[:, None] / cn, r / rs, rcond=1e-13)[0] / cn
-            xn = x + d
-            en = self.error(xn)
-            if not en < err:
+            xn = x + _step(J / rs[:, None], r / rs, 1e-13)
+            if not self.error(xn) < err:
                 break
-            x, err = xn, en
+            x, err = xn, self.error(xn)
         return x, err
 
     def rj(self, x):
@@ -594,15 +597,10 @@ class _Group:
                 Jc[:, j] = np.sum(vl.conj() * (dAj @ vr), axis=0) / den
             e = (ev - self.lam) / w
             Jc = Jc / w[:, None]
-            Jr = np.vstack([Jc.real, Jc.imag])
-            cn = np.linalg.norm(Jr, axis=0)
-            cn = np.where(cn > 0, cn, 1.0)
-            d = -np.linalg.lstsq(Jr / cn, np.concatenate([e.real, e.imag]), rcond=1e-12)[0] / cn
-            xn = x + d
-            en = self.error(xn)
-            if not en < err:
+            xn = x + _step(np.vstack([Jc.real, Jc.imag]), np.concatenate([e.real, e.imag]), 1e-12)
+            if not self.error(xn) < err:
                 break
-            x, err = xn, en
+            x, err = xn, self.error(xn)
         return x, err
 
     def lm(self, x0, iters: int = 100):
