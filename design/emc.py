@@ -63,6 +63,7 @@ from ..symbolic.arrays import check_finite
 from ..symbolic.controller import Controller
 from ..symbolic.errors import DesignError, ModelError, ShapeError
 from ..symbolic.model import Model, discretize, fix_parameters, linear_matrices, symbols
+from .linearize import Linearization, linearize
 from .poles import PlacementResult, complementary_eigenvalues, fill, gain_symbols, place
 from .systems import observability
 
@@ -297,9 +298,11 @@ class EmbeddedModel:
 
 
 def embedded_model(
-    controllable: Model,
+    controllable: Model | Linearization,
     T: float | None = None,
     *,
+    states: Sequence[str] | None = None,
+    commands: Sequence[str] | None = None,
     disturbances: Sequence[Model] = (),
     into: Mapping[str, str] | None = None,
     noise: Sequence[str] | Mapping[str, str] = (),
@@ -316,11 +319,21 @@ def embedded_model(
 
     Parameters
     ----------
-    controllable : Model
+    controllable : Model or Linearization
         Continuous (discretised here at ``T`` with ``method``) or discrete controllable dynamics. Its
-        parameters are fixed at their defaults (use ``with_defaults`` first to change them).
+        parameters are fixed at their defaults (use ``with_defaults`` first to change them). A
+        :class:`~emcraft.design.linearize.Linearization` (the output of ``linearize(plant, x_op, u_op)``) is
+        taken as the linear deviation model (:meth:`~emcraft.design.linearize.Linearization.model`), so the
+        plant you wrote is never retyped.
     T : float, optional
         Period [s]; required for a continuous model, must match a discrete one.
+    states : sequence of str, optional
+        Controllable states to keep (e.g. the three attitude-error components and rates of a full
+        rigid-body model with wheels). With a :class:`~emcraft.symbolic.model.Model`, giving ``states`` or
+        ``commands`` linearizes it at ``(x_op, u_op)`` first (then ``x_op, u_op`` of the embedded model are
+        zero: the deviations).
+    commands : sequence of str, optional
+        Command inputs to keep (default all); dropped commands are held at the operating point.
     disturbances : sequence of Model
         Discrete disturbance models at period ``T`` with no inputs (:func:`integrator_chain`,
         :func:`oscillator` or your own); their outputs are wired by ``into``.
@@ -363,6 +376,15 @@ def embedded_model(
     """
     into = dict(into or {})
     m = controllable
+    if isinstance(m, Model) and (states is not None or commands is not None):
+        m = linearize(m, x_op, u_op)
+        x_op = u_op = None
+    if isinstance(m, Linearization):
+        m = m.model(states=states, inputs=commands, outputs=outputs, name=f"{name}_plant")
+    elif states is not None or commands is not None:
+        raise DesignError("states, commands: give a Model or a Linearization to choose states and commands from")
+    if not isinstance(m, Model):
+        raise DesignError(f"controllable: expected a Model or a Linearization, got {type(m).__name__}")
     if m.kind == "continuous":
         if T is None:
             raise DesignError(f"T: {m.name} is continuous; give the period T [s] to discretise it")

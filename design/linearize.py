@@ -6,13 +6,15 @@ differences). Reference: Canuto et al. (2018), Ch 13.1 (linearization of nonline
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import casadi as ca
 import control
 import numpy as np
 
-from ..symbolic.model import Model, linear_matrices
+from ..symbolic.errors import DesignError
+from ..symbolic.model import Model, linear_matrices, symbols
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,91 @@ class Linearization:
         return control.ss(
             self.A, B, self.C, D, dt, states=list(self.states), inputs=list(names), outputs=list(self.outputs)
         )
+
+    def model(
+        self,
+        *,
+        states: Sequence[str] | None = None,
+        inputs: Sequence[str] | None = None,
+        disturbances: Sequence[str] | None = None,
+        outputs: Sequence[str] | None = None,
+        name: str = "linear",
+        rtol: float = 1e-9,
+    ) -> Model:
+        """The linearization as a linear :class:`~emcraft.symbolic.model.Model` in deviation variables.
+
+        ``dx' = A dx + B du + G dw`` (continuous, or ``dx(i+1) = ...`` discrete at ``T``), ``dy = C dx + D du +
+        Dw dw``, restricted to the chosen signals; the signal names are those of the linearized model (each
+        stands for its deviation from the operating point). It feeds
+        :func:`~emcraft.design.emc.embedded_model` directly.
+
+        Parameters
+        ----------
+        states, inputs, disturbances, outputs : sequence of str, optional
+            Signals to keep (default all), in the order given. Dropped inputs and disturbances are held at
+            the operating point (zero deviation).
+        name : str
+        rtol : float
+            A dropped state is accepted only if it does not drive the kept states or outputs: entries of
+            ``A[kept, dropped]`` and ``C[outputs, dropped]`` below ``rtol`` times the largest of ``A``, ``C``.
+
+        Returns
+        -------
+        Model
+            Linear, time invariant, no parameters; continuous when the linearized model was, else discrete.
+
+        Raises
+        ------
+        DesignError
+            An unknown name (the message lists the available ones); a dropped state that drives a kept
+            state or output (named, with the coefficient: keep it, or treat it as a disturbance); a point
+            that is not an equilibrium of the kept states (``f0 != 0`` for a continuous model).
+        """
+
+        def pick(arg, names, avail):
+            if names is None:
+                return list(range(len(avail)))
+            out = []
+            for n in names:
+                if n not in avail:
+                    raise DesignError(f"{arg}: {n!r} is not one of the linearized {arg} {list(avail)}")
+                out.append(avail.index(n))
+            return out
+
+        S = pick("states", states, self.states)
+        U = pick("inputs", inputs, self.inputs)
+        W = pick("disturbances", disturbances, self.disturbances)
+        Y = pick("outputs", outputs, self.outputs)
+        drop = [k for k in range(len(self.states)) if k not in S]
+        big = max(float(np.abs(self.A).max(initial=0.0)), float(np.abs(self.C).max(initial=0.0)), 1e-300)
+        for M, rows, what in ((self.A, S, self.states), (self.C, Y, self.outputs)):
+            if drop and rows:
+                sub = np.abs(M[np.ix_(rows, drop)])
+                if sub.max() > rtol * big:
+                    i, j = np.unravel_index(int(np.argmax(sub)), sub.shape)
+                    raise DesignError(
+                        f"states: the dropped state {self.states[drop[j]]!r} drives {what[rows[i]]!r} (coefficient "
+                        f"{M[rows[i], drop[j]]:.3g}); keep it in states, or linearize where it decouples"
+                    )
+        if self.T is None and S and np.abs(self.f0[S]).max() > rtol * max(1.0, big):
+            k = S[int(np.argmax(np.abs(self.f0[S])))]
+            raise DesignError(
+                f"x_op: the operating point is not an equilibrium (d{self.states[k]}/dt = {self.f0[k]:.3g}); the "
+                "deviation model would miss this drift. Linearize at an equilibrium or model the drift as a disturbance"
+            )
+        x = symbols([self.states[k] for k in S])
+        u = symbols([self.inputs[k] for k in U]) if U else None
+        w = symbols([self.disturbances[k] for k in W]) if W else None
+        rhs = ca.mtimes(ca.DM(self.A[np.ix_(S, S)]), x)
+        y = ca.mtimes(ca.DM(self.C[np.ix_(Y, S)]), x)
+        if U:
+            rhs += ca.mtimes(ca.DM(self.B[np.ix_(S, U)]), u)
+            y += ca.mtimes(ca.DM(self.D[np.ix_(Y, U)]), u)
+        if W:
+            rhs += ca.mtimes(ca.DM(self.G[np.ix_(S, W)]), w)
+            y += ca.mtimes(ca.DM(self.Dw[np.ix_(Y, W)]), w)
+        kind = "continuous" if self.T is None else "discrete"
+        return Model.build(name, x=x, u=u, w=w, rhs=rhs, y=y, outputs=[self.outputs[k] for k in Y], kind=kind, T=self.T)
 
     def eig(self) -> np.ndarray:
         """Eigenvalues of ``A``, sorted by real part (continuous) or modulus (discrete)."""

@@ -796,7 +796,8 @@ def place(
         g_sub = ca.vertcat(*[gains[k] for k in g_idx])
         grp = _Group(A_sub, g_sub, gam_b)
         hk = None if hook is None else (lambda lam, s_=s_idx, g_=g_idx: hook(s_, g_, lam))
-        best, info = _solve_group(grp, hk, starts, rng)
+        with np.errstate(all="ignore"):  # trial points of the searches may overflow: judged, never printed
+            best, info = _solve_group(grp, hk, starts, rng)
         if best is None or best[0] > rtol:
             sub = f" (sub-loop of states {_names(states, s_idx)})" if len(movable) > 1 else ""
             if info["rank"] < grp.nb:
