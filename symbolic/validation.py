@@ -29,6 +29,11 @@ Example::
     zv = symbols(v.states)                 # counters (and held samples), initial value v.z0
     r = v.step(y_meas, zv, fallback={"star_tracker": q_predicted})
     r.y, r.valid["star_tracker"], r.z_next, r.counters   # cleaned column, gate, next state, diagnostics
+
+:func:`validated` puts such a validator in front of any :class:`~emcraft.symbolic.controller.Controller`
+(measurements and references alike): the controller sees only cleaned samples, and a check with a
+``flag`` channel drives the controller's own dropout flag (a star tracker's ``st_valid``, a Sun sensor's
+visibility), so the predictors coast exactly as in a sensor-declared dropout.
 """
 
 from __future__ import annotations
@@ -253,4 +258,58 @@ class MeasurementValidator:
         return Validated(ca.vertcat(*y), valid, ca.vertcat(cnt, *held_next), cnt)
 
 
-__all__ = ["Check", "MeasurementValidator", "Validated"]
+def validated(ctrl, checks: Sequence[Check], name: str | None = None):
+    """A controller whose measurements and references are validated before its step sees them.
+
+    Parameters
+    ----------
+    ctrl : emcraft.symbolic.controller.Controller
+    checks : sequence of Check
+        On names of ``ctrl.measurements`` or ``ctrl.references``. A check with a ``flag`` channel writes
+        its ``valid`` flag there (the controller's own dropout/coasting flag); without one, use ``hold``
+        (the last valid sample) or the check's constant ``initial``.
+    name : str, optional
+        Default ``ctrl.name`` (the C entry point stays ``<name>_step``).
+
+    Returns
+    -------
+    Controller
+        States ``ctrl.states`` then the validator's (counters ``n_rejected_<check>``, held samples),
+        same measurements, references and commands, diagnostics ``ctrl.diagnostics`` then
+        ``<check>_valid`` and ``n_rejected_<check>`` per check; ``z0`` extended with the validator's.
+    """
+    from .controller import Controller
+
+    ny = len(ctrl.measurements)
+    val = MeasurementValidator(checks, (*ctrl.measurements, *ctrl.references))
+    clash = set(val.states) & set(ctrl.states)
+    if clash:
+        raise ModelError(f"validated: state names {sorted(clash)} of the validator clash with {ctrl.name}'s")
+    s = [ca.SX.sym(ctrl.step.name_in(k), ctrl.step.sparsity_in(k)) for k in range(4)]
+    t, z, y, r = s
+    zv = ca.SX.sym("z_val", len(val.states))
+    res = val.step(ca.vertcat(y, r), zv)
+    zn, u, o = ctrl.step(t, z, res.y[:ny], res.y[ny:])
+    flags = ca.vertcat(*res.valid.values())
+    f = ca.Function(
+        f"{name or ctrl.name}_step",
+        [t, ca.vertcat(z, zv), y, r],
+        [ca.vertcat(zn, res.z_next), u, ca.vertcat(o, flags, res.counters)],
+        ["t", "z", "y_meas", "ref"],
+        ["z_next", "u", "out"],
+    )
+    return Controller(
+        name=name or ctrl.name,
+        step=f,
+        T=ctrl.T,
+        z0=np.r_[ctrl.z0, val.z0],
+        states=(*ctrl.states, *val.states),
+        measurements=ctrl.measurements,
+        references=ctrl.references,
+        commands=ctrl.commands,
+        diagnostics=(*ctrl.diagnostics, *(f"{c.name}_valid" for c in val.checks), *val.counter_names),
+        delay_steps=ctrl.delay_steps,
+    )
+
+
+__all__ = ["Check", "MeasurementValidator", "Validated", "validated"]

@@ -95,3 +95,44 @@ def test_bad_checks_are_refused():
         Check("a", ("v",), 1.0, 0.0)
     with pytest.raises(ModelError, match="norm_range"):
         Check("a", ("v",), norm_range=(2.0, 1.0))
+
+
+def test_validated_controller_coasts_on_its_own_flag_and_equals_the_raw_one_on_clean_samples(tmp_path):
+    """A predictor gated by a sensor flag ``ok``: wrapped, a NaN/Inf sample lowers the flag (coasting);
+    on clean samples the wrapped step equals the raw one; the generated C agrees."""
+    from emcraft.symbolic import Controller
+    from emcraft.symbolic.codegen import export_controller, run_harness
+    from emcraft.symbolic.validation import validated
+
+    t, ym, ref = ca.SX.sym("t"), symbols("pos_meas ok"), symbols("gain")
+    xh = symbols("x_hat v_hat")
+    e = ym[1] * (ym[0] - xh[0])
+    zn = ca.vertcat(xh[0] + 0.1 * xh[1] + 0.4 * e, xh[1] + 0.5 * e)
+    raw = Controller.build("pred", t=t, z=xh, y_meas=ym, ref=ref, z_next=zn, u=-ref[0] * zn[0], out=e, T=0.1,
+                           z0=[0.0, 0.0], commands=["u"], diagnostics=["e_m"])  # fmt: skip
+    c = validated(raw, [Check("pos", ("pos_meas",), -5.0, 5.0, unit="m", flag="ok"),
+                        Check("gain", ("gain",), 0.0, 10.0, hold=True, initial=1.0)])  # fmt: skip
+    assert c.states == ("x_hat", "v_hat", "n_rejected_pos", "n_rejected_gain", "gain_held")
+    assert c.diagnostics == ("e_m", "pos_valid", "gain_valid", "n_rejected_pos", "n_rejected_gain")
+    n = 200
+    tt = np.arange(n) * 0.1
+    y = np.column_stack([np.sin(0.2 * tt) + 1.0, np.ones(n)])
+    g = np.full(n, 2.0)
+    y[20, 0], y[50:100, 0], y[120, 1], g[150:160] = np.nan, np.inf, np.nan, np.nan
+    z, zr = c.z0.copy(), raw.z0.copy()
+    outs = []
+    for k in range(n):
+        zn_, u_, o_ = (np.asarray(v).ravel() for v in c.step(tt[k], z, y[k], g[k : k + 1]))
+        assert np.all(np.isfinite(np.r_[zn_, u_, o_]))
+        bad_pos = not np.isfinite(y[k, 0]) or not np.isfinite(y[k, 1])
+        ok = 0.0 if bad_pos else 1.0
+        gk = g[k] if np.isfinite(g[k]) else 2.0  # held: the last valid gain
+        rz, ru, ro = (np.asarray(v).ravel() for v in raw.step(tt[k], zr, [y[k, 0] if ok else 0.0, ok], [gk]))
+        np.testing.assert_allclose(np.r_[zn_[:2], u_, o_[:1]], np.r_[rz, ru, ro], rtol=1e-15, atol=1e-15)
+        assert o_[1] == ok
+        z, zr = zn_, rz
+        outs.append(np.r_[u_, o_, zn_])
+    assert z[2] == 1 + 50 + 1 and z[3] == 10
+    ex = export_controller(c, tmp_path, units={"*": "-"}, notes={"*": "test signal"})
+    got = run_harness(ex, np.column_stack([tt, y, g]))
+    np.testing.assert_allclose(got[:, 1:], np.array(outs), rtol=1e-14, atol=1e-14)
