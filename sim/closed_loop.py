@@ -23,8 +23,11 @@ the applied one; (2) truth outputs ``y(t_i)`` with the applied command; (3) sens
 them (and step their own states); (4) at a controller tick the controller reads the held measurements and
 computes ``(z_next, u, out)``; with ``delay_steps = 0`` ``u`` is applied at once; (5) the truth is
 integrated over ``[t_i, t_{i+1})``. The log row of tick ``i`` holds ``x(t_i)``, ``y(t_i)``, the held
-measurements, the controller state *before* its update, the latest command ``u``, the applied command
-``u_applied`` and the controller diagnostics ``out``.
+measurements, the controller state *before* its update, the latest command ``u``, ``u_applied`` and the
+controller diagnostics ``out``. ``u_applied`` is what reaches the plant at ``t_i`` for each command: the
+actuator's output for it (after quantisation, saturation and lag, so a saturated command shows clipped)
+or, for a command driving the plant directly, the command applied after the delay
+(:attr:`ClosedLoop.delivered`).
 
 Two modes give the same numbers (a test compares every logged signal):
 
@@ -37,7 +40,11 @@ Two modes give the same numbers (a test compares every logged signal):
   tick logged, the others rolled with ``mapaccum``) and frames are rolled with ``mapaccum`` in chunks;
   ``compiled=True`` runs the chunk as generated C compiled with gcc
   (:func:`emcraft.symbolic.codegen.compile_function`). Logs are decimated inside the roll, so memory
-  grows with the number of logged rows only.
+  grows with the number of logged rows only. The chunk runs on preallocated buffers
+  (``casadi.Function.buffer``): its noise, clock and reference blocks are read and the log rows written
+  in place, without a DM conversion; noise channels whose sigma is zero are constant zeros of the tick
+  (:attr:`ClosedLoop.noise_active`) and are not shipped. The stepped mode calls each component on
+  buffers too (a few microseconds per call instead of about 0.1 ms through ``Function.__call__``).
 
 Noise is drawn in numpy from ``numpy.random.default_rng(seed)`` in blocks of ticks, identical in both
 modes: the same seed gives the same run.
@@ -91,6 +98,55 @@ _REL_TOL = 1e-9
 def _rows(v, a: int, b: int):
     """Rows ``a:b`` of a CasADi column as a column (CasADi returns ``1 x 0`` for some empty slices)."""
     return v[a:b] if b > a else ca.SX(0, 1)
+
+
+class _Buffered:
+    """A CasADi Function evaluated on preallocated numpy buffers (``Function.buffer``), no DM per call.
+
+    A call through ``Function.__call__`` converts every argument to a DM and every result back (about
+    0.1 ms for a handful of small arguments); here the inputs are copied into bound numpy arrays and the
+    outputs written into bound arrays (``res``, overwritten by the next call: copy what you keep). Rebind
+    an input or output to another contiguous array with :meth:`bind_arg` / :meth:`bind_res`.
+    """
+
+    def __init__(self, f: ca.Function):
+        dense = all(f.sparsity_in(i).is_dense() for i in range(f.n_in())) and all(
+            f.sparsity_out(i).is_dense() for i in range(f.n_out())
+        )
+        if not dense:  # the buffers hold nonzeros: make every input and output dense
+            ins = [ca.MX.sym(f.name_in(i), f.size_in(i)) for i in range(f.n_in())]
+            f = ca.Function(f.name(), ins, [ca.densify(o) for o in f.call(ins)], f.name_in(), f.name_out())
+        self.f = f
+        # an SX Function evaluated by the virtual machine cannot fail; generated code returns a flag
+        self._check = f.class_name() != "SXFunction"
+        self._fb, self._eval = f.buffer()
+        self.args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self.res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+        for i, a in enumerate(self.args):
+            self._fb.set_arg(i, memoryview(a))
+        for i, r in enumerate(self.res):
+            self._fb.set_res(i, memoryview(r))
+
+    def bind_arg(self, i: int, a: np.ndarray) -> None:
+        """Read input ``i`` from the C-contiguous float array ``a`` (``f.nnz_in(i)`` values, column-major)."""
+        self._fb.set_arg(i, memoryview(a.reshape(-1)))
+
+    def bind_res(self, i: int, a: np.ndarray) -> None:
+        """Write output ``i`` into the C-contiguous float array ``a`` (``f.nnz_out(i)`` values)."""
+        self._fb.set_res(i, memoryview(a.reshape(-1)))
+
+    def run(self) -> None:
+        """Evaluate on the bound buffers."""
+        self._eval()
+        if self._check and self._fb.ret():
+            raise ModelError(f"{self.f.name()}: evaluation failed (CasADi return code {self._fb.ret()})")
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        """Copy ``args`` into the input buffers, evaluate, return the output buffers."""
+        for a, v in zip(self.args, args):
+            a[...] = v
+        self.run()
+        return self.res
 
 
 def _ratio(name: str, period: float, base: float) -> int:
@@ -410,6 +466,19 @@ class ClosedLoop:
         read from frame-annotated names).
     name : str
 
+    Attributes
+    ----------
+    noise_names : tuple of str
+        Noise channels: truth disturbances, then ``<sensor>.<disturbance>``.
+    noise_sigma : numpy.ndarray
+        Their standard deviations, shape ``(len(noise_names),)``.
+    noise_active : numpy.ndarray
+        Indices of the channels with a nonzero sigma: the only noise the fused tick reads.
+    delivered : casadi.Function
+        ``(t, x, u, w, p) -> u_delivered``: what reaches the plant for each command (``u`` and the result
+        in command order): the actuator output of an :func:`actuator_model`-like actuator (one output per
+        command, in order), else the command itself; logged as ``u_applied``.
+
     Raises
     ------
     ModelError
@@ -518,10 +587,13 @@ class ClosedLoop:
             act = rename(actuator, clash) if clash else actuator
             wiring = {dst: clash.get(src, src) for dst, src in wiring.items()}
             self.truth = connect([act, plant], wiring, name=f"{plant.name}_truth", outputs=plant.outputs)
+            # the same connection with the actuator outputs as outputs: what the actuator delivers
+            delivered = connect([act, plant], wiring, name=f"{plant.name}_delivered", outputs=act.outputs)
         else:
-            self.truth = plant
+            self.truth, delivered = plant, None
         if exogenous:
             self.truth = _hold_constant(self.truth, dict(exogenous))
+            delivered = _hold_constant(delivered, dict(exogenous)) if delivered is not None else None
         tr = self.truth
         cmds = controller.commands
         missing = [n for n in tr.inputs if n not in cmds]
@@ -590,6 +662,9 @@ class ClosedLoop:
         self.noise_sigma = np.concatenate([sig_truth] + [s._sigma for s in sensors]) if sensors else sig_truth
         self.param_names = tuple(tr.params) + tuple(f"{s.model.name}.{n}" for s in sensors for n in s.model.params)
         self.delay = int(controller.delay_steps)
+        # noise channels with a zero sigma are zero for every run: constants of the fused tick, never shipped
+        self.noise_active = np.flatnonzero(self.noise_sigma)
+        self.delivered = self._delivered_function(actuator, delivered)
         # RK4 step of the truth over one base tick: one SX Function shared by both modes
         sy = tr.symbolic()
         xn = rk4_step(tr.dynamics, sy["t"], sy["x"], sy["u"], sy["w"], sy["p"], self.T, self.substeps)
@@ -609,6 +684,37 @@ class ClosedLoop:
             "u_applied": tuple(controller.commands),
             "out": tuple(controller.diagnostics),
         }
+
+    def _delivered_function(self, actuator, delivered) -> ca.Function:
+        """``(t, x, u_truth, w, p) -> u_delivered`` (controller command order): what reaches the plant.
+
+        A command wired to an actuator input ``j`` is delivered as the actuator's output ``j`` (the
+        convention of :func:`actuator_model`: one output per command, in order; after quantisation,
+        saturation and lag); a command driving a plant input directly is delivered as it is. An actuator
+        Model with a different number of outputs than inputs has no such correspondence: its commands are
+        logged as applied (after the delay, before the actuator).
+        """
+        tr, cmds = self.truth, self.controller.commands
+        sy = tr.symbolic()
+        u_cmd = ca.SX.sym("u", len(cmds))  # command order
+        u_tr = u_cmd[list(self._u_index)] if len(cmds) else ca.SX(0, 1)
+        parts = [u_cmd[k] for k in range(len(cmds))]
+        same = delivered is not None and all(
+            getattr(delivered, a) == getattr(tr, a) for a in ("states", "inputs", "disturbances", "params")
+        )
+        if same and actuator.nu == actuator.ny:
+            yd = delivered.output(sy["t"], sy["x"], u_tr, sy["w"], sy["p"])
+            for k, c in enumerate(cmds):
+                if c in actuator.inputs:
+                    parts[k] = yd[actuator.inputs.index(c)]
+        out = ca.vertcat(*parts) if parts else ca.SX(0, 1)
+        return ca.Function(
+            f"{tr.name}_delivered",
+            [sy["t"], sy["x"], u_cmd, sy["w"], sy["p"]],
+            [out],
+            ["t", "x", "u", "w", "p"],
+            ["u_delivered"],
+        )
 
     # ------------------------------------------------------------------ inputs of a run
     def initial_state(self, x0=None) -> np.ndarray:
@@ -841,15 +947,25 @@ class ClosedLoop:
     def _run_stepped(self, st, pv, rng, ref, t0, n_steps, log_every, chunk, seed):
         c, T = self.controller, self.T
         tr = self.truth
+        is_ca = isinstance(c, Controller)
         nu = len(c.commands)
         nwt = tr.nw
         p_tr = pv[0]
         x, xs, ym, z = st["x"], st["xs"], st["ym"], st["z"]
         buf, u_app, u_cmd, out = st["buf"], st["u_app"], st["u_cmd"], st["out"]
-        rows = []
+        # every CasADi component is called on preallocated buffers (no DM conversion per tick)
+        output, truth_step, delivered = _Buffered(tr.output), _Buffered(self.truth_step), _Buffered(self.delivered)
+        sens_fns = [
+            (_Buffered(s.model.output), _Buffered(s.model.dynamics) if s.model.nx else None) for s in self.sensors
+        ]
+        ctrl = _Buffered(c.step) if is_ca else None
+        sizes = [len(self.channels[g]) for g in GROUPS]
+        rows = np.empty((n_steps // log_every, int(sum(sizes))))
+        cols = [slice(a, b) for a, b in zip(np.cumsum([0] + sizes[:-1]), np.cumsum(sizes))]
         s_off = np.cumsum([0] + [len(s.channels) for s in self.sensors])
         ages = [(k, int(s_off[k]) + s.model.ny, self.k_sens[k]) for k, s in enumerate(self.sensors) if s.age_channel]
         w_off = np.cumsum([nwt] + [s.model.nw for s in self.sensors])
+        u_index = self._u_index
         for i0 in range(0, n_steps, chunk):
             n = min(chunk, n_steps - i0)
             ii = np.arange(i0, i0 + n, dtype=float)
@@ -861,34 +977,42 @@ class ClosedLoop:
                 ctrl_tick = i % self.k_ctrl == 0
                 if ctrl_tick and self.delay:
                     u_app = buf[:nu].copy()
-                y = np.asarray(tr.output(t, x, u_app[self._u_index], W[j, :nwt], p_tr)).reshape(-1)
+                w_tr = W[j, :nwt]
+                y = output(t, x, u_app[u_index], w_tr, p_tr)[0]  # valid until the next output() call
                 for k, s in enumerate(self.sensors):
                     if i % self.k_sens[k] == 0:
                         m = s.model
                         us, ws = y[self._sens_in[k]], W[j, w_off[k] : w_off[k] + m.nw]
-                        ym[s_off[k] : s_off[k] + m.ny] = np.asarray(m.output(t, xs[k], us, ws, pv[k + 1])).reshape(-1)
+                        f_out, f_dyn = sens_fns[k]
+                        ym[s_off[k] : s_off[k] + m.ny] = f_out(t, xs[k], us, ws, pv[k + 1])[0]
                         if m.nx:
-                            xs[k] = np.asarray(m.dynamics(t, xs[k], us, ws, pv[k + 1])).reshape(-1)
+                            xs[k] = f_dyn(t, xs[k], us, ws, pv[k + 1])[0].copy()
                 for _, ia, ka in ages:  # sample age: whole ticks since the sample times T [s]
                     ym[ia] = float(i % ka) * T
                 z_log = z
                 if ctrl_tick:
                     ymc = ym[self._ym_index]
-                    z, u_cmd, out = _call_controller(c, t, z, ymc, R[j])
+                    if is_ca:
+                        z, u_cmd, out = (v.copy() for v in ctrl(t, z, ymc, R[j]))
+                    else:
+                        z, u_cmd, out = _call_controller(c, t, z, ymc, R[j])
                     if self.delay:
                         buf = np.concatenate([buf[nu:], u_cmd])
                     else:
                         u_app = u_cmd.copy()
                 if i % log_every == 0:
-                    rows.append(np.concatenate([x, y, ym, z_log, u_cmd, u_app, out]))
-                x = np.asarray(self.truth_step(t, x, u_app[self._u_index], W[j, :nwt], p_tr)).reshape(-1)
-                if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
+                    row = rows[i // log_every]
+                    u_del = delivered(t, x, u_app, w_tr, p_tr)[0]
+                    for sl, v in zip(cols, (x, y, ym, z_log, u_cmd, u_del, out)):
+                        row[sl] = v
+                x = truth_step(t, x, u_app[u_index], w_tr, p_tr)[0].copy()
+                if not (np.isfinite(x).all() and np.isfinite(z).all()):
                     raise NonFiniteError(
                         f"{self.name}: the loop went non-finite at t = {t:g} s (tick {i}, seed {seed}); "
                         "check the gains, the initial state and the step size"
                     )
             report_progress(self.name, i0 + n, n_steps)
-        return np.asarray(rows).reshape(len(rows), -1)
+        return rows
 
     def _finite_masks(self) -> tuple[np.ndarray, np.ndarray]:
         """Carry and log entries that must stay finite: all but the measurements (a sensor may deliver
@@ -920,7 +1044,7 @@ class ClosedLoop:
             n = min(chunk, n_steps - i0)
             ii = np.arange(i0, i0 + n, dtype=float)
             tt = t0 + ii * self.T
-            W = rng.standard_normal((n, self.noise_sigma.size)) * self.noise_sigma
+            W = self._noise_block(rng, n)
             R = self._ref_block(ref, tt)
             for j in range(n):
                 i, t = i0 + j, float(tt[j])
@@ -951,9 +1075,11 @@ class ClosedLoop:
         -------
         casadi.Function
             ``(clock, carry, noise, ref, p) -> (carry_next, log)`` with ``clock = [i, t_i]``, ``carry`` the
-            concatenation ``[x, xs..., y_meas, z, command buffer, u_applied, u, out]``, ``noise`` the scaled
-            noise of the tick (truth disturbances then sensor disturbances, :attr:`noise_names`), ``p`` the
-            concatenated parameters (:attr:`param_names`) and ``log`` the log row of the tick.
+            concatenation ``[x, xs..., y_meas, z, command buffer, applied command, u, out]``, ``noise``
+            the scaled noise of the tick on the channels with a nonzero sigma (:attr:`noise_active`
+            indexes :attr:`noise_names`, truth disturbances then sensor disturbances; the others are
+            constant zeros), ``p`` the concatenated parameters (:attr:`param_names`) and ``log`` the log
+            row of the tick.
         """
         if "tick" not in self._cache:
             self._cache["tick"] = self._tick_graph(external=False)[0]
@@ -991,13 +1117,16 @@ class ClosedLoop:
         x = parts[0]
         xs = parts[1 : 1 + len(self.sensors)]
         ym, z, buf, u_app, u_cmd, out = parts[1 + len(self.sensors) :]
-        noise = ca.SX.sym("noise", self.noise_sigma.size)
+        noise = ca.SX.sym("noise", self.noise_active.size)
+        noise_full = ca.SX.zeros(self.noise_sigma.size, 1)  # zero-sigma channels are constant zeros
+        for j, k in enumerate(self.noise_active):
+            noise_full[int(k)] = noise[j]
         ref = ca.SX.sym("ref", len(c.references))
         p_sizes = [tr.n_p] + [s.model.n_p for s in self.sensors]
         psym = ca.SX.sym("p", int(sum(p_sizes)))
         pp = ca.vertsplit(psym, list(np.cumsum([0] + p_sizes)))
         w_sizes = [tr.nw] + [s.model.nw for s in self.sensors]
-        ww = ca.vertsplit(noise, list(np.cumsum([0] + w_sizes)))
+        ww = ca.vertsplit(noise_full, list(np.cumsum([0] + w_sizes)))
 
         def due(k):
             return None if k == 1 else (ca.fmod(i, k) == 0)
@@ -1036,7 +1165,8 @@ class ClosedLoop:
             u_app = sel(ct, un, u_app)
         x_next = self.truth_step(t, x, u_app[list(self._u_index)], ww[0], pp[0])
         carry_next = ca.vertcat(x_next, *xs_next, ym_new, z_next, buf_next, u_app, u_new, out_new)
-        log = ca.vertcat(x, y, ym_new, z, u_new, u_app, out_new)
+        u_del = self.delivered(t, x, u_app, ww[0], pp[0])
+        log = ca.vertcat(x, y, ym_new, z, u_new, u_del, out_new)
         self._carry_sizes = sizes
         if external:
             pre = ca.Function(f"{self.name}_pre", [clock, carry, noise, psym], [ymc], ["clock", "carry", "noise", "p"],
@@ -1126,34 +1256,53 @@ class ClosedLoop:
         if rest:
             self.chunk_function(rest // log_every, log_every, compiled)
 
+    def _noise_block(self, rng, n: int) -> np.ndarray:
+        """Scaled noise of ``n`` ticks on the active channels, ``(n, len(noise_active))``, C order.
+
+        Every channel is drawn (the stream, hence every run of a seed, does not depend on which sigmas are
+        zero); only the active ones are kept.
+        """
+        W = rng.standard_normal((n, self.noise_sigma.size))
+        a = self.noise_active
+        return np.ascontiguousarray(W[:, a] * self.noise_sigma[a]) if a.size < W.shape[1] else W * self.noise_sigma
+
     def _run_fused(self, st, pv, rng, ref, t0, n_steps, log_every, chunk, compiled, seed):
-        self.tick_function()
+        tick = self.tick_function()
         carry = np.concatenate([st["x"], *st["xs"], st["ym"], st["z"], st["buf"], st["u_app"], st["u_cmd"], st["out"]])
-        P = np.concatenate(pv)
-        logs = []
+        carry_next = np.empty_like(carry)
+        P = np.ascontiguousarray(np.concatenate(pv), dtype=float)
+        rows = np.empty((n_steps // log_every, tick.numel_out(1)))  # the log, written in place by the chunks
         nx = self.truth.nx
         carry_ok, log_ok = self._finite_masks()
         for i0 in range(0, n_steps, chunk):
             n = min(chunk, n_steps - i0)
-            ii = np.arange(i0, i0 + n, dtype=float)
-            tt = t0 + ii * self.T
-            W = rng.standard_normal((n, self.noise_sigma.size)) * self.noise_sigma
-            R = self._ref_block(ref, tt)
-            f = self.chunk_function(n // log_every, log_every, compiled)
-            cN, L = f(carry, np.vstack([ii, tt]), W.T, R.T, P)
-            L = np.asarray(L, dtype=float)
-            new_carry = np.asarray(cN, dtype=float).reshape(-1)
-            if not (np.all(np.isfinite(L[log_ok])) and np.all(np.isfinite(new_carry[carry_ok]))):
-                bad = np.argwhere(~np.all(np.isfinite(L[:nx]), axis=0))
+            clock = np.empty((n, 2))  # column-major (2, n) for CasADi = C-order (n, 2) here
+            clock[:, 0] = np.arange(i0, i0 + n, dtype=float)
+            clock[:, 1] = t0 + clock[:, 0] * self.T
+            tt = clock[:, 1]
+            W = self._noise_block(rng, n)
+            R = np.ascontiguousarray(self._ref_block(ref, tt), dtype=float)
+            nf, r0 = n // log_every, i0 // log_every
+            key = ("buffered", nf, log_every, compiled)
+            if key not in self._cache:  # allocating the work vectors of a long chunk takes ~0.1 s: once
+                self._cache[key] = _Buffered(self.chunk_function(nf, log_every, compiled))
+            b = self._cache[key]
+            L = rows[r0 : r0 + nf]
+            for k, a in enumerate((carry, clock, W, R, P)):
+                b.bind_arg(k, a)
+            b.bind_res(0, carry_next)
+            b.bind_res(1, L)
+            b.run()
+            if not (np.all(np.isfinite(L[:, log_ok])) and np.all(np.isfinite(carry_next[carry_ok]))):
+                bad = np.argwhere(~np.all(np.isfinite(L[:, :nx]), axis=1))
                 tb = tt[int(bad[0, 0]) * log_every] if bad.size else tt[-1]
                 raise NonFiniteError(
                     f"{self.name}: the loop went non-finite between t = {max(t0, tb - log_every * self.T):g} s and "
                     f"t = {tb:g} s (seed {seed}); check the gains, the initial state and the step size"
                 )
-            carry = new_carry
-            logs.append(L.T)
+            carry, carry_next = carry_next, carry
             report_progress(self.name, i0 + n, n_steps)
-        return np.vstack(logs)
+        return rows
 
 
 def _call_controller(c, t: float, z: np.ndarray, ymc: np.ndarray, r: np.ndarray):

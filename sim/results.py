@@ -4,7 +4,7 @@ Layout of a closed-loop dataset (:func:`make_dataset`):
 
 - coordinate ``time`` [s] (attribute ``units = "s"``);
 - one data variable per signal group (``x`` truth states, ``y`` truth outputs, ``y_meas`` held
-  measurements, ``z`` controller states, ``u`` commands, ``u_applied`` applied commands, ``out``
+  measurements, ``z`` controller states, ``u`` commands, ``u_applied`` what the actuators delivered per command, ``out``
   diagnostics), dimensions ``(time, <group>_channel)``; the channel coordinate holds the signal names and
   two auxiliary coordinates along it hold the units (``<group>_unit``) and frames (``<group>_frame``);
 - ``attrs``: seed, mode, periods, parameters and configuration (JSON strings for nested values), so a

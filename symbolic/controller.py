@@ -86,14 +86,14 @@ class Controller:
         name: str,
         *,
         t: ca.SX,
-        z: ca.SX,
+        z: ca.SX | None = None,
         y_meas: ca.SX,
         ref: ca.SX | None,
-        z_next: ca.SX,
+        z_next: ca.SX | None = None,
         u: ca.SX,
         out: ca.SX | None = None,
         T: float,
-        z0: Sequence[float] | np.ndarray,
+        z0: Sequence[float] | np.ndarray | None = None,
         commands: Sequence[str],
         diagnostics: Sequence[str] = (),
         delay_steps: int = 1,
@@ -103,13 +103,15 @@ class Controller:
         Parameters
         ----------
         t, z, y_meas, ref : casadi.SX
-            Scalar time and columns of named symbols (``ref`` may be None).
+            Scalar time and columns of named symbols (``ref`` may be None; ``z`` None or omitted for a
+            stateless controller, e.g. a static feedback law).
         z_next, u, out : casadi.SX
-            Expressions of the next state, the command and the diagnostics.
+            Expressions of the next state (None or omitted when stateless), the command and the
+            diagnostics.
         T : float
             Period [s].
-        z0 : array_like
-            Initial state, shape ``(nz,)``.
+        z0 : array_like, optional
+            Initial state, shape ``(nz,)``; default zeros.
         commands, diagnostics : sequence of str
             Names of the scalars of ``u`` and ``out``.
         delay_steps : int
@@ -118,6 +120,12 @@ class Controller:
 
         ref = ca.SX(0, 1) if ref is None else ref
         out = ca.SX(0, 1) if out is None else out
+        z = ca.SX(0, 1) if z is None else z
+        if z_next is None:
+            if z.numel():
+                raise ModelError(f"z_next: controller {name} has states {names_of(z)}; give their update z_next")
+            z_next = ca.SX(0, 1)
+        z0 = np.zeros(z.numel()) if z0 is None else z0
         f = ca.Function(
             f"{name}_step",
             [t, z, y_meas, ref],

@@ -45,8 +45,16 @@ def test_multirate_hold_and_delay(loop):
     # the 0.2 s sensor holds its sample over 4 ticks of 0.05 s
     assert np.all(ym[0:4] == ym[0]) and ym[4] != ym[0]
     # the 0.1 s controller holds its command over 2 ticks; applied one controller period later
-    assert np.all(u[0:2] == u[0]) and np.all(ua[0:2] == 0.0)
-    np.testing.assert_array_equal(ua[2:], u[:-2])
+    assert np.all(u[0:2] == u[0]) and np.all(ua[0:3] == 0.0)
+    # u_applied is what the actuator delivers: the lag state, fed by the quantised, saturated command
+    # u_{i-2} (one 0.1 s controller period of delay); RK4 is exact to 5th order for the linear lag:
+    # over each 0.025 s substep x+ = a + (x - a) g with g = sum_k (-h/tau)^k / k!
+    np.testing.assert_array_equal(ua, signal(ds, "force_act", "x").values)
+    h, tau = 0.025, 0.05
+    g = sum((-h / tau) ** k / np.prod(range(1, k + 1)) for k in range(5)) ** 2
+    a = np.clip(1e-3 * np.floor(u[:-3] / 1e-3 + 0.5), -1.0, 1.0)  # delivered inputs over [t_i, t_{i+1}), i >= 2
+    np.testing.assert_allclose(ua[3:], a + (ua[2:-1] - a) * g, rtol=0, atol=1e-14)  # N
+    assert np.max(np.abs(u)) > 1.5 and np.max(np.abs(ua)) <= 1.0  # saturation visible in the log
 
 
 def test_delay_semantics_against_exact_double_integrator():
@@ -211,3 +219,29 @@ def test_two_step_delay_buffer():
     np.testing.assert_array_equal(ua[2:], u[:-2])  # computed at t_i, applied over [t_{i+2}, t_{i+3})
     for g in GROUPS:
         np.testing.assert_allclose(b[g].values, a[g].values, rtol=0, atol=1e-12)
+
+
+def test_stateless_controller_and_zero_noise_channels_against_exact_recursion():
+    """A static law built without z; noise-free sensors ship no noise channel to the fused tick."""
+    plant = double_integrator()
+    sens = white_noise_sensor("pv", ["pos_out", "vel_out"], 0.0, 0.1, outputs=["pos_meas", "vel_meas"])
+    t, ym = ca.SX.sym("t"), symbols("pos_meas vel_meas")
+    kp, kd, T, m = 0.8, 1.5, 0.1, 2.0
+    ctrl = Controller.build("static_pd", t=t, y_meas=ym, ref=None, u=-kp * ym[0] - kd * ym[1], T=T,
+                            commands=["force"], delay_steps=0)  # fmt: skip
+    assert ctrl.states == () and ctrl.z0.shape == (0,)
+    loop = ClosedLoop(plant, ctrl, [sens], substeps=1)
+    assert loop.noise_active.size == 0 and loop.tick_function().numel_in(2) == 0
+    runs = [loop.simulate(3.0, x0=[1.0, -0.5], mode=md, compiled=cc) for md, cc in
+            (("stepped", False), ("fused", False), ("fused", True))]  # fmt: skip
+    # exact zero-order hold of the double integrator (RK4 is exact for a held force)
+    A = np.array([[1.0, T], [0.0, 1.0]])
+    B = np.array([T**2 / (2 * m), T / m])
+    x, ref = np.array([1.0, -0.5]), []
+    for _ in range(30):
+        ref.append(x)
+        x = A @ x + B * (-kp * x[0] - kd * x[1])
+    for ds in runs:
+        np.testing.assert_allclose(ds["x"].values, np.array(ref), rtol=0, atol=1e-13)  # m, m/s
+    with pytest.raises(ModelError, match="give their update z_next"):
+        Controller.build("bad", t=t, z=symbols("zz"), y_meas=ym, ref=None, u=ym[0], T=T, commands=["force"])
