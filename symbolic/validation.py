@@ -74,7 +74,8 @@ class Check:
         Admissible Euclidean norm of the group.
     flag : str, optional
         A validity channel from the sensor (1 valid, 0 not); the sample is valid only if it is finite and
-        ``> 0.5``. In the cleaned column it is replaced by the check's ``valid`` flag (0 or 1, never NaN).
+        ``> 0.5``. In the cleaned column it is replaced by the check's ``valid`` flag (0 or 1, never NaN);
+        a flag shared by several checks (a Sun and an Earth head of one sensor) is 1 when all of them pass.
     hold : bool
         Fallback without a caller expression: the last valid sample (held in the validator's state,
         initial value ``initial``) instead of ``initial`` itself.
@@ -169,10 +170,13 @@ class MeasurementValidator:
                     raise ModelError(
                         f"Check {c.name}: unknown measurement {ch!r}; the controller measures {self.measurements}"
                     )
-            for ch in (*c.channels, *((c.flag,) if c.flag else ())):
+            for ch in c.channels:
                 if ch in seen:
                     raise ModelError(f"Check {c.name}: channel {ch!r} is already checked by {seen[ch]}")
                 seen[ch] = c.name
+        for c in self.checks:
+            if c.flag is not None and c.flag in seen:
+                raise ModelError(f"Check {c.name}: flag {c.flag!r} is a checked channel of {seen[c.flag]}")
 
     @property
     def counter_names(self) -> tuple[str, ...]:
@@ -232,7 +236,7 @@ class MeasurementValidator:
         if z.numel() != len(self.states):
             raise InputError(f"z: expected {len(self.states)} validator states {self.states}, got {z.numel()}")
         y = [y_meas[k] for k in range(len(self.measurements))]
-        valid, counters, held_next = {}, [], []
+        valid, counters, held_next, flagged = {}, [], [], set()
         h = len(self.checks)
         for i, c in enumerate(self.checks):
             ok = self.passed(c, y_meas)
@@ -249,8 +253,10 @@ class MeasurementValidator:
                 fb = ca.DM(c.initial)
             for j, k in enumerate(idx):
                 y[k] = ca.if_else(ok > 0.5, y_meas[k], fb[j])
-            if c.flag is not None:
-                y[self.measurements.index(c.flag)] = ok
+            if c.flag is not None:  # a flag shared by several checks is set when all of them pass
+                kf = self.measurements.index(c.flag)
+                y[kf] = ok if kf not in flagged else ca.if_else(ca.logic_and(y[kf] > 0.5, ok > 0.5), 1.0, 0.0)
+                flagged.add(kf)
             if c.hold:
                 held_next += [ca.if_else(ok > 0.5, y_meas[k], z[h + j]) for j, k in enumerate(idx)]
                 h += len(idx)

@@ -91,6 +91,8 @@ def test_bad_checks_are_refused():
         MeasurementValidator([Check("a", ("w",))], MEAS)
     with pytest.raises(ModelError, match="already checked by a"):
         MeasurementValidator([Check("a", ("v",)), Check("b", ("v",))], MEAS)
+    with pytest.raises(ModelError, match="flag 'v' is a checked channel of a"):
+        MeasurementValidator([Check("a", ("v",)), Check("b", ("ok",), flag="v")], MEAS)
     with pytest.raises(ModelError, match="lower < upper"):
         Check("a", ("v",), 1.0, 0.0)
     with pytest.raises(ModelError, match="norm_range"):
@@ -136,3 +138,13 @@ def test_validated_controller_coasts_on_its_own_flag_and_equals_the_raw_one_on_c
     ex = export_controller(c, tmp_path, units={"*": "-"}, notes={"*": "test signal"})
     got = run_harness(ex, np.column_stack([tt, y, g]))
     np.testing.assert_allclose(got[:, 1:], np.array(outs), rtol=1e-14, atol=1e-14)
+
+
+def test_shared_flag_is_set_when_every_check_passes():
+    v = MeasurementValidator(
+        [Check("sun", ("B_x",), -1, 1, flag="ok"), Check("earth", ("B_y",), -1, 1, flag="ok")], MEAS
+    )
+    y, z = symbols(MEAS), symbols(v.states)
+    f = ca.Function("f", [y, z], [v.step(y, z).y[MEAS.index("ok")]])
+    for bx, by, ok, want in [(0, 0, 1, 1), (np.nan, 0, 1, 0), (0, np.inf, 1, 0), (0, 0, 0, 0), (0, 0, np.nan, 0)]:
+        assert float(f([1, 0, 0, 0, bx, by, 0, ok, 0], [0, 0])) == want
