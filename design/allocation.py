@@ -59,6 +59,9 @@ class AllocationProblem:
         ``min 1^T u`` (LP) or ``min |u|^2`` (QP).
     settings : dict, optional
         Clarabel settings (default :data:`CLARABEL_TIGHT`).
+    partial : bool
+        Accept a rank-6 ``B`` whose columns do not positively span R^6 (some demands infeasible), as
+        :meth:`emcraft.symbolic.allocation.Allocator.from_matrix`.
 
     Raises
     ------
@@ -68,12 +71,20 @@ class AllocationProblem:
         ``B`` cannot span 6 DOF with unilateral thrusters (rank reported), or the problem is not DPP.
     """
 
-    def __init__(self, B, u_min: float, u_max: float, objective: str = "propellant", settings: dict | None = None):
+    def __init__(
+        self,
+        B,
+        u_min: float,
+        u_max: float,
+        objective: str = "propellant",
+        settings: dict | None = None,
+        partial: bool = False,
+    ):
         if objective not in OBJECTIVES:
             raise InputError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
         B = check_finite("B", B)
         check_thrust_range(u_min, u_max)
-        check_six_dof(B)
+        check_six_dof(B, positive=not partial)
         self.B = B
         self.u_min, self.u_max = float(u_min), float(u_max)
         self.objective = objective
@@ -204,16 +215,24 @@ class ClarabelAllocation:
 
     Parameters
     ----------
-    B, u_min, u_max, objective, settings
+    B, u_min, u_max, objective, settings, partial
         As :class:`AllocationProblem`.
     """
 
-    def __init__(self, B, u_min: float, u_max: float, objective: str = "propellant", settings: dict | None = None):
+    def __init__(
+        self,
+        B,
+        u_min: float,
+        u_max: float,
+        objective: str = "propellant",
+        settings: dict | None = None,
+        partial: bool = False,
+    ):
         if objective not in OBJECTIVES:
             raise InputError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
         B = check_finite("B", B)
         check_thrust_range(u_min, u_max)
-        check_six_dof(B)
+        check_six_dof(B, positive=not partial)
         self.B, self.u_min, self.u_max, self.objective = B, float(u_min), float(u_max), objective
         self._rn, self._us = _scaling(B, u_max)
         n = B.shape[1]

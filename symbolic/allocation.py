@@ -24,23 +24,49 @@ likewise for ``y``. The objective ``1^T u = 4 (x + y)`` is increasing in both, s
 each group) is minimised by ``x = clip(0, L_P, U_P)``, the same point as the LP whenever ``u_min >= 0``.
 A demand is feasible iff ``max_G m - min_G m <= u_max - u_min`` on both groups.
 
-Exact LP for any 8-thruster layout (generic two-dimensional null space)
-----------------------------------------------------------------------
-Without the Walsh structure (e.g. a Walsh layout with thrust-vector misalignment) the LP still has two free
-variables ``z`` (``u = m + Z z``, ``Z`` an orthonormal null-space basis) and 16 half-plane constraints. The
-feasible wrenches form the zonotope ``{B u: u_min <= u <= u_max}``, whose facets (normals orthogonal to five
-columns of ``B``, offsets from the box) are computed offline: ``s = min(1, 1 / max_k f_k^T v)`` with the
-facets normalised to ``f_k^T v <= 1``. The LP optimum is a vertex of the 2-D polygon: all 120 pairwise
-intersections have constant 2x2 inverses; the law evaluates them, keeps the feasible ones (tolerance 1e-9 of
-the range) and returns the cheapest. Unique whenever the cost is not parallel to an edge (generic layouts).
-The Euclidean QP has no such closed form for a generic layout (use the cvxpy problem).
+Exact LP for any layout (N >= 7 thrusters, null space of any dimension k = N - 6)
+----------------------------------------------------------------------------------
+Without the Walsh structure (a tilted or misaligned Walsh set, 12 thrusters on a box, a layout with a failed
+thruster removed, any positively spanning set) the law is an explicit solution of the parametric LP, built
+offline and evaluated branch-free (only ``fmin``/``fmax``/``if_else``, fixed operation count):
+
+1. **Saturation scale.** The feasible wrenches form the zonotope ``Z = {B u: u_min <= u <= u_max}``. Its facets
+   have normals orthogonal to five independent columns of ``B`` (at most ``2 C(N, 5)``, duplicates removed)
+   and offsets from the box; normalised to ``f_k^T v <= 1``, ``s = min(1, 1 / max_k f_k^T v)`` is the largest
+   feasible scale of the demand, ``max_scale`` is ``1 / max_k f_k^T v`` and the demand is infeasible iff
+   ``max_k f_k^T v > 1`` (the ``infeasible`` flag).
+2. **Dual vertex enumeration.** By LP duality the optimal cost of the (scaled, feasible) demand ``w`` is
+   ``J(w) = max_y [y^T w + sum_j min(u_min r_j, u_max r_j)]`` with reduced costs ``r = 1 - B^T y``, a concave
+   piecewise-linear function of ``y`` whose maximum is attained at a vertex of the arrangement
+   ``b_j^T y = 1``: ``y_S = B_S^{-T} 1`` for a basis ``S`` (six independent columns). Each vertex's value is
+   an affine function of ``w`` and equals the cost of its basic solution (nonbasic thrusters at ``u_min`` if
+   ``r_j > 0``, ``u_max`` if ``r_j < 0``), so every vertex is a lower bound (weak duality) and the largest is
+   the optimum: ``J(w) = max_S (y_S^T w + h_S)``. Degenerate vertices (more than six ``r_j = 0``, e.g. in
+   symmetric layouts) are grouped; inside a group the basis is chosen by a fixed generic secondary cost
+   ``xi`` (lexicographic LP, equivalent to the cost ``1 + eps xi`` for an infinitesimal ``eps``, whose
+   arrangement is simple), so the basic solution picked is primal feasible. The winner's basis and the bound
+   of each nonbasic thruster travel as one exact integer code (base-3 digits).
+3. **Recovery.** Nonbasic thrusters are set at their bounds and the six basic ones solve ``B_S u_S = w -
+   B_N u_N`` by a Householder QR of the masked ``D B^T`` (backward stable, no pivoting, no branch), then
+   clipped to the range (a few ulp).
+
+Worst case = every case: the operation count is fixed by the layout, ``#bases <= C(N, 6)`` affine values
+(``C(8, 6) = 28`` for a generic 8-thruster set, ``C(12, 6) = 924`` for 12 thrusters), ``#facets <= 2 C(N, 5)``
+and one 6x6 masked QR; :meth:`Allocator.exact_lp_size` reports the counts. Layouts with more than
+:data:`MAX_BASES` bases are refused (use the cvxpy problem). The optimum is the LP optimum exactly (to
+round-off): when it is unique it is the point Clarabel converges to; when the LP has several optima
+(symmetric layouts) the law returns the vertex preferred by ``xi`` and the cost is the same. The Euclidean
+QP has no such finite enumeration of modest size for a generic layout (its active sets are 3^N partitions):
+the runtime Euclidean law exists for the Walsh null space only (use the cvxpy problem otherwise).
 
 Saturation strategy (runtime law)
 ---------------------------------
 An infeasible demand is **scaled keeping its direction**: ``v_s = s v`` with the largest ``s`` in
-``[0, 1]`` that is feasible, ``s = Δ / max(Δ, range_P(m), range_M(m))`` with ``Δ = u_max - u_min``
-(``m`` is linear in ``v``, so the group ranges scale with ``s``). The law returns ``u`` for ``v_s``, the scale
-``s`` and the residual ``v - v_s = (1 - s) v``. ``s = 1`` means the demand was met exactly.
+``[0, 1]`` that is feasible (Walsh null space: ``s = Δ / max(Δ, range_P(m), range_M(m))`` with ``Δ = u_max -
+u_min``, ``m`` being linear in ``v``; any other layout: the zonotope gauge above). The law returns ``u`` for
+``v_s``, the scale ``s``, the residual ``v - v_s = (1 - s) v`` and the flag ``infeasible`` (0: met exactly,
+``s = 1``; 1: scaled, ``s < 1``; 2: non-finite demand, answered with the allocation of the zero wrench, ``s =
+0`` and a zero residual, so a bad sample never reaches the thrusters).
 :meth:`emcraft.design.allocation.AllocationProblem.max_scale` (LP ``max s`` s.t. ``B u = s v``, bounds)
 returns the same ``s`` (tested), so the scaled demand is the largest feasible one along the direction.
 
@@ -49,18 +75,20 @@ Using the law in a fused loop or in C
 ::
 
     alloc = Allocator.from_layout(walsh_layout(arm_B, dir_B, u_min, u_max))
-    F = alloc.function("propellant")      # alloc_propellant(v_B[6]) -> (u[8], s[1], residual[6])
-    u, s, res = F(v_sym)                   # inside any SX/MX expression (controller step, mapaccum)
+    F = alloc.function("propellant")  # alloc_propellant(v_B[6]) -> (u[N], s[1], residual[6], infeasible[1])
+    u, s, res, flag = F(v_sym)             # inside any SX/MX expression (controller step, mapaccum)
     u_sym, s_sym = alloc.expression(v_sym) # or the bare expression, no Function call node
     compile_function(F)                    # gcc-compiled, same numbers (round_trip <= 1e-12)
 
 The range ``[u_min, u_max]`` and ``B^+`` are constants of the Function (rebuild the allocator to change
-them). The Function has no solver, no loop and no data-dependent branch other than ``fmin``/``fmax``.
+them). The Function has no solver, no loop and no data-dependent branch other than ``fmin``/``fmax``/
+``if_else`` (ternaries in C).
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -71,6 +99,171 @@ from .errors import DesignError, InfeasibleAllocation, InputError, ShapeError
 from .thrusters import ThrusterLayout, check_six_dof, check_thrust_range
 
 LAWS = ("min_norm", "bias", "propellant", "euclidean")
+
+MAX_BASES = 20000
+"""Largest number of 6-column bases ``C(N, 6)`` the runtime exact LP enumerates (N <= 18 thrusters)."""
+
+FLAG_MET, FLAG_SCALED, FLAG_NONFINITE = 0, 1, 2
+"""Values of the ``infeasible`` output of the step Functions."""
+
+_RANK_TOL = 1e-9  # relative singular-value threshold of a basis / facet subset (row-scaled B)
+_TIE_TOL = 1e-9  # |reduced cost| below which a thruster is free at a dual vertex (costs are O(1))
+
+
+def _finite(v):
+    """1 if every entry of the CasADi column ``v`` is finite, else 0 (NaN compares false)."""
+    return ca.mmin(ca.fabs(v) < ca.inf)
+
+
+def _scaled(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    rn = np.linalg.norm(B, axis=1)
+    rn = np.where(rn > 0, rn, 1.0)
+    return B / rn[:, None], rn
+
+
+def _zonotope_facets(B: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Facet pairs of ``Z = {B u: lo <= u <= hi}``: ``(F, c_plus, c_minus)``, ``Z = {v: -c_minus <= F v <= c_plus}``.
+
+    ``F`` is ``(n_f, 6)`` (one unit normal of each pair in row-scaled wrench space, mapped back to wrench units),
+    ``c_plus``/``c_minus`` the supports of ``f`` and ``-f``. Both are positive iff the zero wrench is inside
+    ``Z`` (positively spanning columns and a range around the positive null vectors).
+    """
+    Bs, rn = _scaled(B)
+    n = B.shape[1]
+    seen: dict = {}
+    for sub in itertools.combinations(range(n), 5):
+        U, S, _ = np.linalg.svd(Bs[:, sub])
+        if S[-1] <= _RANK_TOL * S[0]:
+            continue
+        f = U[:, 5]
+        f = f * np.sign(f[np.flatnonzero(np.abs(f) > 1e-6)[0]])
+        seen.setdefault(tuple(np.round(f * 1e9).astype(np.int64)), f)
+    F = np.array(list(seen.values()))
+    FB = F @ Bs
+    c_plus = np.maximum(lo * FB, hi * FB).sum(axis=1)
+    c_minus = np.maximum(-lo * FB, -hi * FB).sum(axis=1)
+    floor = 1e-12 * (hi - lo) * np.abs(FB).sum(axis=1)
+    c_plus = np.where(np.abs(c_plus) <= floor, 0.0, c_plus)
+    c_minus = np.where(np.abs(c_minus) <= floor, 0.0, c_minus)
+    return F / rn[None, :], c_plus, c_minus
+
+
+def _gauge_scale(a, c_plus, c_minus):
+    """Largest ``s`` in ``[0, 1]`` with ``-c_minus <= s a <= c_plus`` (zero in ``Z``: ``c >= 0``); CasADi or numpy."""
+    if is_casadi(a):
+        hi = ca.if_else(a > 0, ca.DM(c_plus) / ca.fmax(a, 1e-300), ca.inf)
+        lo = ca.if_else(a < 0, ca.DM(c_minus) / ca.fmax(-a, 1e-300), ca.inf)
+        return ca.fmin(1, ca.fmin(ca.mmin(hi), ca.mmin(lo)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hi = np.where(a > 0, c_plus / np.where(a > 0, a, 1.0), np.inf)
+        lo = np.where(a < 0, c_minus / np.where(a < 0, -a, 1.0), np.inf)
+    return np.minimum(hi.min(axis=-1), lo.min(axis=-1))
+
+
+def _lp_tables(B: np.ndarray, lo: float, hi: float) -> dict:
+    """Offline data of the exact runtime LP: dual vertices grouped by free set, secondary cost, basis codes."""
+    Bs, rn = _scaled(B)
+    n = B.shape[1]
+    one = np.ones(n)
+    for seed in range(20):  # a generic secondary cost: every |r2| on a degenerate free set well above 0
+        xi = np.random.default_rng(7919 + seed).uniform(0.5, 1.5, n)
+        groups: dict = {}
+        ok = True
+        n_bases = 0
+        max_cond = 1.0
+        for S in itertools.combinations(range(n), 6):
+            BS = Bs[:, S]
+            sv = np.linalg.svd(BS, compute_uv=False)
+            if sv[-1] <= _RANK_TOL * sv[0]:
+                continue
+            n_bases += 1
+            max_cond = max(max_cond, sv[0] / sv[-1])
+            y = np.linalg.solve(BS.T, one[list(S)])
+            r1 = one - Bs.T @ y
+            free = np.abs(r1) <= _TIE_TOL * (1.0 + np.abs(Bs.T) @ np.abs(y))
+            key = tuple(np.flatnonzero(free))
+            z = np.linalg.solve(BS.T, xi[list(S)])
+            r2 = xi - Bs.T @ z
+            digits = np.where(r1 > 0, 0, 2)
+            nonbasic_free = free.copy()
+            nonbasic_free[list(S)] = False
+            if np.any(np.abs(r2[nonbasic_free]) <= 1e-7):
+                ok = False
+                break
+            digits = np.where(nonbasic_free, np.where(r2 > 0, 0, 2), digits)
+            digits[list(S)] = 1
+            u_nb = np.where(digits == 0, lo, hi) * (digits != 1)
+            h2 = float(r2 @ u_nb)
+            code = float(sum(int(d) * 3**j for j, d in enumerate(digits)))
+            if key not in groups:
+                yg = np.linalg.lstsq(Bs[:, list(key)].T, np.ones(len(key)), rcond=None)[0]
+                r1g = one - Bs.T @ yg
+                u_f = np.where(free, 0.0, np.where(r1g > 0, lo, hi))
+                groups[key] = {"y": yg / rn, "h1": float(r1g @ u_f), "members": []}
+            groups[key]["members"].append((z / rn, h2, code))
+        if ok:
+            break
+    else:  # pragma: no cover - a generic xi is found at the first draw in practice
+        raise DesignError("B: no generic secondary cost found for the degenerate dual vertices of this layout")
+    if n_bases == 0:
+        raise DesignError("B: no 6 independent columns (rank < 6); the layout cannot control 6 DOF")
+    # order: non-degenerate vertices first (one basis each), then the degenerate ones with their bases
+    grp = sorted(groups.values(), key=lambda g: len(g["members"]) > 1)
+    gidx = [i for i, g in enumerate(grp) for _ in g["members"]]
+    mem = [m for g in grp for m in g["members"]]
+    n_nd = sum(len(g["members"]) == 1 for g in grp)
+    deg = mem[n_nd:]
+    return {
+        "Y": np.array([g["y"] for g in grp]),
+        "h1": np.array([g["h1"] for g in grp]),
+        "gidx": gidx,
+        "Zd": np.array([m[0] for m in deg]).reshape(-1, 6),
+        "h2d": np.array([m[1] for m in deg]),
+        "codes": np.array([m[2] for m in mem]),
+        "n_nondegenerate": n_nd,
+        "vertices": len(grp),
+        "degenerate_vertices": len(grp) - n_nd,
+        "xi": xi,
+        "Bs": Bs,
+        "rn": rn,
+        "n_bases": n_bases,
+        "max_cond": max_cond,
+    }
+
+
+def _masked_basic_solve(Bs: np.ndarray, D, rhs):
+    """``u`` supported on the mask ``D`` (0/1, exactly six ones) with ``Bs D u = rhs``, by Householder QR of
+    ``D Bs^T`` (SX, branch-free): ``u = Q [R^{-T} rhs; 0]``, the minimum-norm solution."""
+    n = Bs.shape[1]
+    A = [[D[j] * float(Bs[i, j]) for i in range(6)] for j in range(n)]  # n x 6, rows masked
+    vs, R = [], [[None] * 6 for _ in range(6)]
+    for k in range(6):
+        x = [A[j][k] for j in range(k, n)]
+        nrm = ca.sqrt(sum(xi * xi for xi in x))
+        sgn = ca.if_else(x[0] >= 0, 1, -1)
+        alpha = -sgn * nrm
+        v = [x[0] - alpha] + x[1:]
+        vtv = sum(vi * vi for vi in v)
+        beta = 2 / ca.fmax(vtv, 1e-300)
+        R[k][k] = alpha
+        for c in range(k + 1, 6):
+            col = [A[j][c] for j in range(k, n)]
+            t = beta * sum(vi * ci for vi, ci in zip(v, col))
+            newcol = [ci - t * vi for vi, ci in zip(v, col)]
+            for j in range(k, n):
+                A[j][c] = newcol[j - k]
+            R[k][c] = A[k][c]
+        vs.append((k, v, beta))
+    t = [None] * 6  # R^T t = rhs (forward substitution)
+    for i in range(6):
+        acc = rhs[i] - sum(R[m][i] * t[m] for m in range(i))
+        t[i] = acc / R[i][i]
+    u = list(t) + [0] * (n - 6)
+    for k, v, beta in reversed(vs):  # u = H_1 ... H_6 [t; 0]
+        seg = u[k:]
+        tau = beta * sum(vi * si for vi, si in zip(v, seg))
+        u[k:] = [si - tau * vi for vi, si in zip(v, seg)]
+    return ca.vertcat(*[D[j] * u[j] for j in range(n)])
 
 
 def _null_pm_vector(B: np.ndarray, Bpinv: np.ndarray) -> np.ndarray | None:
@@ -99,12 +292,13 @@ class Allocator:
     """Runtime distribution laws of one thruster assembly, as CasADi Functions.
 
     Build with :meth:`from_layout` or :meth:`from_matrix`. The step Functions have the signature
-    ``alloc_<law>(v_B[6]) -> (u[N], s[1], residual[6])``:
+    ``alloc_<law>(v_B[6]) -> (u[N], s[1], residual[6], infeasible[1])``:
 
     - ``v_B``: demanded wrench ``[F_B; tau_B]`` [N; N m], body axes;
     - ``u``: thrusts [N] for the (possibly scaled) demand, within ``[u_min, u_max]`` (except ``min_norm``);
     - ``s``: demand scale in ``[0, 1]`` (1 = met exactly; the saturation strategy of the module docstring);
-    - ``residual``: ``v_B - B u`` = ``(1 - s) v_B`` [N; N m].
+    - ``residual``: ``v_B - B u`` = ``(1 - s) v_B`` [N; N m];
+    - ``infeasible``: :data:`FLAG_MET` (0), :data:`FLAG_SCALED` (1, ``s < 1``) or :data:`FLAG_NONFINITE` (2).
 
     They are pure SX Functions (no solver calls, no branches on data): ``.map``/``.mapaccum`` and
     :func:`emcraft.symbolic.compile_function` apply, so the same law runs in a fused closed loop and in
@@ -116,12 +310,13 @@ class Allocator:
         ``(6, N)`` thrust-to-wrench matrix.
     u_min, u_max : float
         Thrust range [N].
-    u0 : numpy.ndarray
-        Strictly positive null vector used by the bias law (``min u0 = 1``).
+    u0 : numpy.ndarray or None
+        Strictly positive null vector used by the bias law (``min u0 = 1``); None for a ``partial`` layout.
     w : numpy.ndarray or None
         Second null vector (+-1) when null(B) = span{1, w} (Walsh null space): closed-form
-        ``propellant``/``euclidean`` laws. Without it an 8-thruster layout gets the generic exact LP
-        (zonotope gauge + vertex enumeration); the Euclidean law then needs the cvxpy problem.
+        ``propellant``/``euclidean`` laws. Without it (any other layout of N >= 7 thrusters) the
+        ``propellant`` law is the enumerated exact LP of the module docstring; the Euclidean law then
+        needs the cvxpy problem.
     """
 
     B: np.ndarray
@@ -133,24 +328,54 @@ class Allocator:
     _functions: dict = field(default_factory=dict, repr=False)
 
     @classmethod
-    def from_matrix(cls, B, u_min: float, u_max: float) -> Allocator:
+    def from_matrix(cls, B, u_min: float, u_max: float, partial: bool = False) -> Allocator:
         """Allocator for a ``(6, N)`` wrench matrix and a thrust range [N].
+
+        ``partial=True`` accepts a rank-6 layout whose columns do not positively span R^6 (e.g. a Walsh set
+        with a failed thruster): only the ``propellant`` and ``min_norm`` laws exist, the demands it cannot
+        meet are flagged and scaled towards the zero wrench, which must be feasible (``u_min <= 0`` or ``B``
+        with a non-negative null vector in the range).
 
         Raises
         ------
+        ShapeError
+            ``B`` not ``(6, N)``.
         DesignError
-            ``B`` cannot control 6 DOF with unilateral thrusters (rank reported).
+            Fewer than 7 thrusters, ``B`` of rank below 6 (rank reported), or columns that do not positively
+            span R^6 (some wrench demands could never be met by unilateral thrusters), each with the fix.
         InputError
             ``u_min >= u_max``.
         """
         B = check_finite("B", B)
+        if B.ndim != 2 or B.shape[0] != 6:
+            raise ShapeError(f"B: expected a (6, N) thrust-to-wrench matrix [N; N m per N], got shape {B.shape}")
+        if B.shape[1] < 7:
+            raise DesignError(
+                f"B: {B.shape[1]} thrusters; unilateral thrusters need at least 7 (6 DOF + 1) for every wrench "
+                "to be reachable with u >= u_min; add thrusters (e.g. a Walsh set of 8)"
+            )
         check_thrust_range(u_min, u_max)
-        u0 = check_six_dof(B)
+        u0 = check_six_dof(B, positive=not partial)
         Bpinv = np.linalg.pinv(B)
-        w = _null_pm_vector(B, Bpinv)
+        w = _null_pm_vector(B, Bpinv) if u0 is not None else None
         if w is not None:
             u0 = np.ones(B.shape[1])
-        return cls(B, float(u_min), float(u_max), u0, w, Bpinv)
+        alloc = cls(B, float(u_min), float(u_max), u0, w, Bpinv)
+        if w is None and math.comb(B.shape[1], 6) <= MAX_BASES:
+            _, cp_, cm_ = alloc._facets()
+            if u0 is not None and (cp_.min() <= 0 or cm_.min() <= 0):
+                raise DesignError(
+                    "B, u_min, u_max: the zero wrench is not strictly inside the feasible set (some facet passes "
+                    "through it): the thrust range is too narrow for this layout's positive null vectors; "
+                    "increase u_max / decrease u_min"
+                )
+            if cp_.min() < 0 or cm_.min() < 0:
+                raise DesignError(
+                    f"B, u_min: with u_min = {u_min:g} N and columns that do not positively span R^6 even the zero "
+                    "wrench is infeasible (no demand can be scaled into the envelope); use u_min = 0 (on-off "
+                    "thrusters) or a positively spanning layout"
+                )
+        return alloc
 
     @classmethod
     def from_layout(cls, layout: ThrusterLayout) -> Allocator:
@@ -163,7 +388,7 @@ class Allocator:
         return self.B.shape[1]
 
     def function(self, law: str = "propellant") -> ca.Function:
-        """The CasADi step Function ``alloc_<law>(v_B) -> (u, s, residual)`` (cached).
+        """The CasADi step Function ``alloc_<law>(v_B) -> (u, s, residual, infeasible)`` (cached).
 
         Parameters
         ----------
@@ -174,107 +399,179 @@ class Allocator:
         InputError
             Unknown law.
         DesignError
-            ``euclidean`` without the Walsh null space, or ``propellant`` with N != 8 (use the cvxpy
-            problems of :mod:`emcraft.design.allocation` instead).
+            ``euclidean`` without the Walsh null space, or ``propellant`` for a layout with more than
+            :data:`MAX_BASES` bases (use the cvxpy problems of :mod:`emcraft.design.allocation` instead).
         """
         if law not in LAWS:
             raise InputError(f"law: expected one of {LAWS}, got {law!r}")
         self._check_exact(law)
+        if law == "propellant" and self.w is None:
+            return self._lp_function()
         if law not in self._functions:
             v = ca.SX.sym("v_B", 6)
             u, s = self.expression(v, law)
-            res = v * (1 - s)
+            ok = _finite(v)
+            res = ca.if_else(ok, v * (1 - s), ca.DM.zeros(6))
+            flag = ca.if_else(ok, ca.if_else(s < 1, FLAG_SCALED, FLAG_MET), FLAG_NONFINITE)
+            if law == "min_norm":
+                flag = ca.if_else(ok, FLAG_MET, FLAG_NONFINITE)
             self._functions[law] = ca.Function(
-                f"alloc_{law}", [v], [u, s, res], ["v_B"], ["u", "s", "residual"], {"cse": True}
+                f"alloc_{law}",
+                [v],
+                [u, s, res, flag],
+                ["v_B"],
+                ["u", "s", "residual", "infeasible"],
+                {"cse": True},
             )
         return self._functions[law]
 
     def _check_exact(self, law: str) -> None:
+        if self.u0 is None and law in ("bias", "euclidean"):
+            raise DesignError(
+                f"law {law!r}: this partial layout (columns not positively spanning R^6) has no positive null "
+                "vector; use law 'propellant' (exact LP, infeasible demands flagged)"
+            )
         if law == "euclidean" and self.w is None:
             raise DesignError(
                 "law 'euclidean': the exact runtime QP needs 8 thrusters whose null space is spanned by 1 and a "
-                "+-1 vector (a Walsh layout); use emcraft.design.allocation.AllocationProblem for this B"
+                "+-1 vector (a Walsh layout); use law 'propellant' (any layout) or "
+                "emcraft.design.allocation.AllocationProblem(..., 'euclidean') for this B"
             )
-        if law == "propellant" and self.w is None and self.n != 8:
+        if law == "propellant" and self.w is None and math.comb(self.n, 6) > MAX_BASES:
             raise DesignError(
-                f"law 'propellant': the exact runtime LP needs a two-dimensional null space (8 thrusters), this B "
-                f"has {self.n}; use emcraft.design.allocation.AllocationProblem for this B"
+                f"law 'propellant': {self.n} thrusters have C({self.n}, 6) = {math.comb(self.n, 6)} bases, more "
+                f"than MAX_BASES = {MAX_BASES} for the enumerated runtime LP; use "
+                "emcraft.design.allocation.AllocationProblem for this B"
             )
 
-    def _generic(self) -> dict:
-        """Offline data of the exact LP for any 8-thruster layout: zonotope facets and vertex pairs."""
-        if "_generic" in self._functions:
-            return self._functions["_generic"]
-        B, n, lo, hi = self.B, self.n, self.u_min, self.u_max
-        # facets of the feasible-wrench zonotope {B u : lo <= u <= hi}: normals orthogonal to 5 columns
-        normals = []
-        for sub in itertools.combinations(range(n), 5):
-            Bs = B[:, sub]
-            U, S, _ = np.linalg.svd(Bs)
-            if S[-1] <= 1e-9 * S[0]:
-                continue
-            f = U[:, 5]
-            normals.extend([f, -f])
-        F = np.array(normals)
-        FB = F @ B
-        c = np.where(FB > 0, hi, lo) * FB
-        c = c.sum(axis=1)
-        if np.any(c <= 0):
-            raise DesignError(
-                "B, u_min, u_max: the zero wrench is not strictly inside the feasible set; the thrust range is too "
-                "narrow for this layout's positive null vector (increase u_max / u_min)"
-            )
-        # null-space basis and the 16 half-planes a_k z <= b_k(m) of the 2-D LP in the null coordinates
-        Z = np.linalg.svd(B)[2][6:].T
-        A = np.vstack([Z, -Z])
-        pairs = []
-        for i, j in itertools.combinations(range(2 * n), 2):
-            M = np.vstack([A[i], A[j]])
-            if abs(np.linalg.det(M)) > 1e-9:
-                pairs.append((i, j, np.linalg.inv(M)))
-        data = {"F": F / c[:, None], "Z": Z, "A": A, "pairs": pairs, "cost": Z.T @ np.ones(n)}
-        self._functions["_generic"] = data
-        return data
+    def _facets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if "_facets" not in self._functions:
+            self._check_exact("propellant")
+            self._functions["_facets"] = _zonotope_facets(self.B, self.u_min, self.u_max)
+        return self._functions["_facets"]
 
-    def _generic_lp(self, v, m):
-        """Exact LP for a generic 8-thruster layout: gauge scale, then vertex enumeration in the null space."""
-        g = self._generic()
-        lo, hi = self.u_min, self.u_max
-        Fv = ca.mtimes(ca.DM(g["F"]), v)  # facets normalised: feasible iff F v <= 1
-        s = ca.fmin(1, 1 / ca.fmax(ca.mmax(Fv), 1e-300))
-        ms = s * m
-        b = ca.vertcat(hi - ms, ms - lo)
-        A = ca.DM(g["A"])
-        tol = 1e-9 * (hi - lo)
-        best_cost = ca.inf
-        best_z = ca.DM.zeros(2)
-        cost_vec = ca.DM(g["cost"]).T
-        for i, j, Minv in g["pairs"]:
-            z = ca.mtimes(ca.DM(Minv), ca.vertcat(b[i], b[j]))
-            viol = ca.mmax(ca.mtimes(A, z) - b)
-            cost = ca.mtimes(cost_vec, z)
-            better = ca.logic_and(viol <= tol, cost < best_cost)
-            best_z = ca.if_else(better, z, best_z)
-            best_cost = ca.if_else(better, cost, best_cost)
-        return ms + ca.mtimes(ca.DM(g["Z"]), best_z), s
+    def _tables(self) -> dict:
+        if "_tables" not in self._functions:
+            self._functions["_tables"] = _lp_tables(self.B, self.u_min, self.u_max)
+        return self._functions["_tables"]
+
+    def exact_lp_size(self) -> dict:
+        """Fixed size of the runtime exact LP of a non-Walsh layout (the same for every demand).
+
+        Returns
+        -------
+        dict
+            ``bases`` (nonsingular 6-column subsets, ``<= C(N, 6)``), ``vertices`` (distinct dual vertices),
+            ``degenerate_vertices`` (vertices with more than six free thrusters), ``facet_pairs`` (zonotope
+            facet pairs, ``<= C(N, 5)``), ``max_basis_condition`` (largest condition number of a row-scaled
+            basis) and ``flops`` (multiply-adds of the affine evaluations per demand, the dominant cost).
+        """
+        self._check_exact("propellant")
+        g = self._tables()
+        nf = int(self._facets()[0].shape[0])
+        return {
+            "bases": g["n_bases"],
+            "vertices": g["vertices"],
+            "degenerate_vertices": g["degenerate_vertices"],
+            "facet_pairs": nf,
+            "max_basis_condition": float(g["max_cond"]),
+            "flops": 12 * (nf + g["vertices"] + g["Zd"].shape[0]),
+        }
+
+    def _recovery(self) -> ca.Function:
+        """SX Function ``(v_B, s, code) -> (u, s, residual, infeasible)``: non-finite guard, nonbasic thrusters at
+        their bounds, the six basic ones by the masked QR, the flag."""
+        g = self._tables()
+        lo, hi, n = self.u_min, self.u_max, self.n
+        v = ca.SX.sym("v_B", 6)
+        s_in = ca.SX.sym("s")
+        code = ca.SX.sym("code")
+        ok = _finite(v)
+        s = s_in * ok
+        w = s * ca.if_else(ok, v, ca.DM.zeros(6))
+        # base-3 digits by exact integer arithmetic in doubles: 0 = u_min, 1 = basic, 2 = u_max
+        D, u_nb, q = [], [], code
+        for _ in range(n):
+            q_next = ca.floor(q / 3)
+            d = q - 3 * q_next
+            q = q_next
+            D.append(d == 1)
+            u_nb.append(ca.if_else(d == 0, lo, ca.if_else(d == 2, hi, 0)))
+        u_nb = ca.vertcat(*u_nb)
+        Bs, rn = g["Bs"], g["rn"]
+        rhs = w / ca.DM(rn) - ca.mtimes(ca.DM(Bs), u_nb)
+        u = ca.fmin(ca.fmax(u_nb + _masked_basic_solve(Bs, D, rhs), lo), hi)
+        res = ca.if_else(ok, v * (1 - s), ca.DM.zeros(6))
+        flag = ca.if_else(ok, ca.if_else(s < 1, FLAG_SCALED, FLAG_MET), FLAG_NONFINITE)
+        return ca.Function(
+            "alloc_basic_solution",
+            [v, s_in, code],
+            [u, s, res, flag],
+            ["v_B", "s_gauge", "code"],
+            ["u", "s", "residual", "infeasible"],
+            {"cse": True},
+        )
+
+    def _lp_function(self) -> ca.Function:
+        """``alloc_propellant(v_B) -> (u, s, residual, infeasible)`` for any layout (module docstring).
+
+        MX: the enumeration is dense matrix-vector products and vector max (fast VM, compact C); the guard and
+        the basic solution are one SX Function. No data-dependent loop or branch."""
+        if "propellant" not in self._functions:
+            g = self._tables()
+            Fh, cp_, cm_ = self._facets()
+            v = ca.MX.sym("v_B", 6)
+            vs = ca.if_else(_finite(v), v, ca.DM.zeros(6))
+            a = ca.mtimes(ca.DM(Fh), vs)
+            if self.u0 is not None:  # zero strictly inside: normalised facets, s = 1 / gauge
+                a = a / ca.DM(cp_)
+                s = ca.fmin(1, 1 / ca.fmax(ca.mmax(ca.fmax(a, -a * ca.DM(cp_ / cm_))), 1e-300))
+            else:
+                s = _gauge_scale(a, cp_, cm_)
+            w = s * vs
+            # best dual vertex (lexicographic: primary cost, then xi among the bases of a degenerate vertex)
+            V1 = ca.mtimes(ca.DM(g["Y"]), w) + ca.DM(g["h1"])
+            sel = V1[g["gidx"]] >= ca.mmax(V1)
+            if g["Zd"].shape[0]:
+                key2 = ca.vertcat(ca.DM.zeros(g["n_nondegenerate"]), ca.mtimes(ca.DM(g["Zd"]), w) + ca.DM(g["h2d"]))
+                key2 = key2 + (sel - 1) * 1e300  # -1e300 off the best vertex
+                sel = key2 >= ca.mmax(key2)
+            code = ca.mmax(sel * ca.DM(g["codes"]))  # codes >= 0; among exact ties any basis is optimal
+            out = self._recovery()(v, s, code)
+            self._functions["propellant"] = ca.Function(
+                "alloc_propellant", [v], out, ["v_B"], ["u", "s", "residual", "infeasible"]
+            )
+        return self._functions["propellant"]
 
     def expression(self, v, law: str = "propellant"):
-        """Symbolic ``(u, s)`` of a law for a CasADi demand column ``v`` (6x1) — for fusing into a loop."""
+        """Symbolic ``(u, s)`` of a law for a CasADi demand column ``v`` (6x1) — for fusing into a loop.
+
+        A non-finite demand is replaced by the zero wrench (``s = 0``): the thrusts stay finite and in range.
+        """
         if law not in LAWS:
             raise InputError(f"law: expected one of {LAWS}, got {law!r}")
         self._check_exact(law)
+        if law == "propellant" and self.w is None:
+            u, s = self._lp_function()(v)[:2]
+            return u, s
+        ok = _finite(v)
+        v = ca.if_else(ok, v, ca.DM.zeros(6))
+        u, s = self._expression(v, law)
+        return u, s * ok
+
+    def _expression(self, v, law: str):
         m = ca.mtimes(ca.DM(self.Bpinv), v)
         lo, hi = self.u_min, self.u_max
         delta = hi - lo
         if law == "min_norm":
-            return m, ca.SX(1) if isinstance(v, ca.SX) else 1
+            return m, 1
         if law == "bias":
             u0 = self.u0
             # feasible iff range of m/u0 (as bias coordinate) fits: max_j (m_j + b u0_j) <= hi with b minimal
             # b(s) = max_j (lo - s m_j)/u0_j ; need s m_k + b(s) u0_k <= hi for all k
             # -> for each pair (j, k): s (m_k - m_j u0_k/u0_j) <= hi - lo u0_k/u0_j; scale s = min over pairs
             mj = [m[j] for j in range(self.n)]
-            s = ca.SX(1) if isinstance(v, ca.SX) else ca.MX(1)
+            s = 1
             for j in range(self.n):
                 for k in range(self.n):
                     if j == k:
@@ -287,8 +584,6 @@ class Allocator:
             ms = s * m
             b = ca.mmax(ca.vertcat(*[(lo - ms[j]) / u0[j] for j in range(self.n)]))
             return ms + b * ca.DM(u0), s
-        if self.w is None:
-            return self._generic_lp(v, m)
         w = self.w
         P = [j for j in range(self.n) if w[j] > 0]
         M = [j for j in range(self.n) if w[j] < 0]
@@ -341,7 +636,7 @@ class Allocator:
         V, batched = as_batch("v_B", v_B, (6,))
         n = V.shape[0]
         Fm = F if n == 1 else self._mapped(law, n)
-        u, s, r = Fm(V.T)
+        u, s, r, _ = Fm(V.T)
         u = np.asarray(u).T
         s = np.asarray(s).reshape(-1)
         r = np.asarray(r).T
@@ -380,17 +675,14 @@ class Allocator:
     def max_scale(self, v_B) -> np.ndarray:
         """Largest feasible scale ``s`` of demands along their direction, ``(n,)`` (may exceed 1).
 
-        For the Walsh null space ``s = Δ / max(range_P(m), range_M(m))``; for a generic 8-thruster layout
-        ``1 / max_k f_k^T v`` over the normalised zonotope facets (``inf`` for a zero demand); used to build
-        envelopes and out-of-envelope test demands.
+        For the Walsh null space ``s = Δ / max(range_P(m), range_M(m))``; for any other layout ``1 / max_k
+        f_k^T v`` over the normalised zonotope facets (``inf`` for a zero demand); used to build envelopes
+        and out-of-envelope test demands.
         """
         V, _ = as_batch("v_B", v_B, (6,))
         if self.w is None:
-            if self.n != 8:
-                raise DesignError("max_scale: needs 8 thrusters (Walsh or generic two-dimensional null space)")
-            Fv = (V @ self._generic()["F"].T).max(axis=1)
-            with np.errstate(divide="ignore"):
-                return np.where(Fv > 0, 1.0 / np.where(Fv > 0, Fv, 1.0), np.inf)
+            Fh, cp_, cm_ = self._facets()
+            return _gauge_scale(V @ Fh.T, cp_, cm_)
         m = V @ self.Bpinv.T
         P, M = self.w > 0, self.w < 0
         r = np.maximum(np.ptp(m[:, P], axis=1), np.ptp(m[:, M], axis=1))
@@ -409,4 +701,4 @@ def scaled_demand_residual(v_B, s):
     return v * (1 - s)[..., None] if np.ndim(s) else v * (1 - s)
 
 
-__all__ = ["LAWS", "Allocator", "scaled_demand_residual"]
+__all__ = ["LAWS", "MAX_BASES", "FLAG_MET", "FLAG_SCALED", "FLAG_NONFINITE", "Allocator", "scaled_demand_residual"]

@@ -129,7 +129,7 @@ def wrench_matrix(r_B, d_B, cm_B=None):
     return np.vstack([d.T, np.cross(r - cm, d).T])
 
 
-def check_six_dof(B, name: str = "B") -> np.ndarray:
+def check_six_dof(B, name: str = "B", positive: bool = True) -> np.ndarray | None:
     """Check that unilateral thrusters with wrench matrix ``B`` control all 6 degrees of freedom.
 
     Six-DOF control with thrusts ``u >= 0`` needs ``rank B = 6`` and a strictly positive null vector
@@ -141,11 +141,15 @@ def check_six_dof(B, name: str = "B") -> np.ndarray:
         Shape ``(6, N)``.
     name : str
         Argument name for messages.
+    positive : bool
+        Require the positive null vector (default). ``False`` checks the rank only and returns the positive
+        null vector or None (a layout that meets only some wrench demands, e.g. after a thruster failure).
 
     Returns
     -------
-    numpy.ndarray
-        A strictly positive null vector ``u0`` of ``B`` (shape ``(N,)``, ``min(u0) = 1``).
+    numpy.ndarray or None
+        A strictly positive null vector ``u0`` of ``B`` (shape ``(N,)``, ``min(u0) = 1``); None when there is
+        none and ``positive`` is False.
 
     Raises
     ------
@@ -173,10 +177,13 @@ def check_six_dof(B, name: str = "B") -> np.ndarray:
     A_ub = np.hstack([-np.eye(n), np.ones((n, 1))])
     res = scipy.optimize.linprog(c, A_ub=A_ub, b_ub=np.zeros(n), A_eq=A_eq, b_eq=b_eq, bounds=[(0, None)] * (n + 1))
     if res.status != 0 or -res.fun <= 1e-9:
+        if not positive:
+            return None
         raise DesignError(
-            f"{name}: rank 6 but no strictly positive null vector ({n} unilateral thrusters cannot produce "
-            "every wrench; at least 7 are needed and their columns must positively span R^6); add or "
-            "re-orient thrusters"
+            f"{name}: rank 6 but no strictly positive null vector: the columns do not positively span R^6, so "
+            f"the {n} unilateral thrusters cannot produce every wrench (some demand directions are infeasible "
+            "at any magnitude; at least 7 thrusters are needed); add or re-orient thrusters, or pass "
+            "partial=True to allocate the demands that remain feasible (they are flagged)"
         )
     u0 = res.x[:n]
     return u0 / u0.min()

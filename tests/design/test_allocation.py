@@ -126,10 +126,10 @@ def test_strict_runtime_raises_with_residual_and_saturated():
 
 def test_runtime_function_signature_casadi_and_codegen():
     F = ALLOC.function("propellant")
-    assert F.name_in() == ["v_B"] and F.name_out() == ["u", "s", "residual"]
+    assert F.name_in() == ["v_B"] and F.name_out() == ["u", "s", "residual", "infeasible"]
     v = ca.SX.sym("v", 6)
-    u, s, r = F(v)
-    assert u.shape == (8, 1)
+    u, s, r, flag = F(v)
+    assert u.shape == (8, 1) and flag.shape == (1, 1)
     # symbolic use inside a larger expression (fused loop)
     g = ca.Function("g", [v], [ca.sum1(ALLOC.expression(v)[0])])
     vv = _feasible_demands(1, 4)[0]
@@ -165,8 +165,8 @@ def test_bad_input():
             continue
     with pytest.raises(DesignError, match="AllocationProblem"):
         A.function("euclidean")
-    with pytest.raises(DesignError, match="two-dimensional null space"):
-        Allocator.from_matrix(np.hstack([LAYOUT.B, LAYOUT.B[:, :1]]), U_MIN, U_MAX).function("propellant")
+    with pytest.raises(DesignError, match="MAX_BASES"):
+        Allocator.from_matrix(np.hstack([LAYOUT.B] * 3), U_MIN, U_MAX).function("propellant")
     u, s, _ = A(np.zeros(6) + 1e-6, "bias")
     assert u.min() >= U_MIN * (1 - 1e-12)
     with pytest.raises(Exception, match="non-finite"):
@@ -211,7 +211,7 @@ def _generic_layouts():
         r, d = rng.standard_normal((8, 3)), rng.standard_normal((8, 3))
         try:
             Allocator.from_matrix(B := wrench_matrix(r, d / np.linalg.norm(d, axis=1, keepdims=True)), U_MIN, U_MAX)
-            Allocator.from_matrix(B, U_MIN, U_MAX)._generic()
+            Allocator.from_matrix(B, U_MIN, U_MAX).function("propellant")
             out.append(B)
         except DesignError:
             continue
