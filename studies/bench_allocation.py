@@ -9,12 +9,22 @@ the Function per demand is reported too (dominated by Python/CasADi call overhea
 generic exact LP (zonotope gauge + vertex enumeration) on the same layout with thrust-vector misalignment,
 which has no Walsh structure (same optimum as cvxpy; its speed-up is reported, no target).
 
+12-thruster row: the redundant box layout :func:`~emcraft.symbolic.thrusters.box12_layout` with thrust-vector
+misalignment (1 deg RMS, so no symmetry: all C(12, 6) = 924 bases and 792 facet pairs of the enumerated exact
+LP are distinct, the worst case for 12 thrusters) on the same micro-thruster range. The runtime law
+(``Allocator.function("propellant")``, the enumerated exact LP of :mod:`emcraft.symbolic.allocation`) is timed
+in batch (``Function.map``, CasADi VM) and inside a gcc-compiled ``mapaccum`` loop against the cvxpy DPP
+re-solve of the same demands in the same run (target >= 100x both), and equals the cvxpy optimum to 1e-9
+relative on the feasible demands; a quarter of the demands is scaled by 4 (beyond the envelope) and every
+infeasible one is flagged by both.
+
 Ratios are measured against baselines run in the same process; wall-clock numbers are never asserted in
 tests.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,13 +35,17 @@ from ..design.allocation import AllocationProblem, ClarabelAllocation
 from ..design.layout import BoxSet, sample_requirements, synthesize_walsh_layout
 from ..symbolic.allocation import Allocator
 from ..symbolic.codegen import compile_function
-from ..symbolic.thrusters import wrench_matrix
+from ..symbolic.errors import InfeasibleAllocation
+from ..symbolic.thrusters import box12_layout, wrench_matrix
 from .framework import StudyResult, best_time, claim
 from .goce_data import goce
 
 NAME = "bench-allocation"
 CHAPTER = 0
-CLAIM = "runtime Walsh LP law >= 200x faster per demand than the cvxpy/Clarabel DPP re-solve (batch and in-loop), same optimum"
+CLAIM = (
+    "runtime Walsh LP law >= 200x and 12-thruster exact LP >= 100x faster per demand than the cvxpy/Clarabel DPP "
+    "re-solve (batch and in-loop), same optimum"
+)
 
 
 @dataclass(frozen=True)
@@ -53,6 +67,8 @@ class Config:
     n_solver: int = 1000
     repeats: int = 3
     seed: int = 3
+    box_arm: tuple = (1.0, 0.6, 0.4)
+    box_misalignment_deg: float = 1.0
 
     @classmethod
     def quick(cls) -> Config:
@@ -63,6 +79,7 @@ class Config:
 def run(cfg: Config) -> StudyResult:
     """Time every path on the same demands and compare the optima."""
     res = StudyResult()
+    load0 = os.getloadavg()[0]
     u_min, u_max = goce("microthruster_bias_uN") * 1e-6, goce("microthruster_range_uN")[1] * 1e-6
     Fs, Ts = BoxSet([0.2e-3, 0.4e-3, 0.4e-3]), BoxSet([0.1e-3, 0.5e-3, 0.5e-3])
     des = synthesize_walsh_layout(Fs, Ts, u_min, u_max, r_max=(2.5, 0.45, 0.45), r_min=(0.5, 0.2, 0.2), n_grid=4)
@@ -89,7 +106,7 @@ def run(cfg: Config) -> StudyResult:
     # 3. fused loop: mapaccum of a step accumulating the delivered impulse, compiled to C
     x = ca.SX.sym("impulse", alloc.n)
     v = ca.SX.sym("v_B", 6)
-    u, s, _ = F(v)
+    u = F(v)[0]
     step = ca.Function("alloc_loop_step", [x, v], [x + u, u], ["impulse", "v_B"], ["impulse_next", "u"])
     loop = step.mapaccum("alloc_loop", cfg.n_series)
     comp = compile_function(loop).function
@@ -144,10 +161,86 @@ def run(cfg: Config) -> StudyResult:
     res.add("rel_python_vs_cvxpy", rel(np.array(out_py)[: min(k, n_py)], u_cvx[: min(k, n_py)]), "-", "")
     res.add("rel_clarabel_vs_cvxpy", rel(u_cl, u_cvx), "-", "Clarabel direct vs cvxpy")
     res.add("loop_impulse_error", float(np.abs(np.asarray(imp)[:, -1] - u_batch.sum(0)).max() / u_batch.sum()), "-", "")
-    res.data.update(times={"python": t_py, "batch": t_batch, "loop": t_loop, "cvxpy": t_cvx, "clarabel": t_cl})
-    for name in ("ratio_cvxpy_over_batch", "ratio_cvxpy_over_loop", "ratio_clarabel_over_loop"):
+    t12 = _box12_row(cfg, res, u_min, u_max, V)
+    res.add("load_average_1min_start", load0, "-", "os.getloadavg() before the benchmark (2 cores shared)")
+    res.add("load_average_1min_end", os.getloadavg()[0], "-", "os.getloadavg() after the benchmark")
+    res.data.update(
+        times={"python": t_py, "batch": t_batch, "loop": t_loop, "cvxpy": t_cvx, "clarabel": t_cl},
+        times12=t12,
+    )
+    for name in (
+        "ratio_cvxpy_over_batch",
+        "ratio_cvxpy_over_loop",
+        "ratio_clarabel_over_loop",
+        "ratio12_cvxpy_over_batch",
+        "ratio12_cvxpy_over_loop",
+    ):
         print(f"{name}: {res[name]:.1f}x")
+    print(f"load average (1 min): {load0:.2f} at start, {res['load_average_1min_end']:.2f} at end")
     return res
+
+
+def _box12_row(cfg: Config, res: StudyResult, u_min: float, u_max: float, V: np.ndarray) -> dict:
+    """The 12-thruster row: misaligned box layout, exact runtime LP (batch, compiled loop) vs cvxpy DPP."""
+    box = box12_layout(cfg.box_arm, u_min, u_max)
+    rng = np.random.default_rng(cfg.seed + 12)
+    dd = box.d_B + np.deg2rad(cfg.box_misalignment_deg) * rng.standard_normal(box.d_B.shape)
+    B = wrench_matrix(box.r_B, dd / np.linalg.norm(dd, axis=1, keepdims=True))
+    alloc = Allocator.from_matrix(B, u_min, u_max)
+    F = alloc.function("propellant")
+    size = alloc.exact_lp_size()
+    V = V.copy()
+    V[1::4] *= 4.0  # a quarter of the demands beyond the envelope: flagged and scaled
+    VT = ca.DM(V.T)
+    Fmap = F.map(cfg.n_series)
+    t_batch = best_time(lambda: Fmap(VT), cfg.repeats)[0] / cfg.n_series
+    u_b, s_b, _, flag_b = (np.asarray(x) for x in Fmap(VT))
+    u_b, flag_b = u_b.T, flag_b.ravel()
+    x = ca.MX.sym("impulse", alloc.n)
+    v = ca.MX.sym("v_B", 6)
+    u = F(v)[0]
+    step = ca.Function("alloc12_loop_step", [x, v], [x + u, u], ["impulse", "v_B"], ["impulse_next", "u"])
+    comp = compile_function(step.mapaccum("alloc12_loop", cfg.n_series)).function
+    x0 = ca.DM.zeros(alloc.n)
+    t_loop = best_time(lambda: comp(x0, VT), cfg.repeats)[0] / cfg.n_series
+    u_loop = np.asarray(comp(x0, VT)[1]).T
+    lp = AllocationProblem(B, u_min, u_max, "propellant")
+    Vs = V[: cfg.n_solver]
+    try:
+        lp.solve(Vs[0])  # canonicalisation; the DPP re-solves are timed
+    except InfeasibleAllocation:
+        pass
+    out: list = []
+
+    def resolve():
+        out.clear()
+        for vv in Vs:
+            try:
+                out.append(lp.solve(vv))
+            except InfeasibleAllocation:
+                out.append(None)
+
+    t_cvx = best_time(resolve, 1)[0] / cfg.n_solver
+    feas = np.array([o is not None for o in out])
+    u_cvx = np.array([o for o in out if o is not None])
+    k = cfg.n_solver
+
+    def rel(a, b):
+        return float((np.abs(a - b).max(axis=1) / np.abs(b).max(axis=1)).max())
+
+    res.add("lp12_bases", size["bases"], "-", "bases (affine dual-vertex values) evaluated per demand")
+    res.add("lp12_facet_pairs", size["facet_pairs"], "-", "zonotope facet pairs evaluated per demand")
+    res.add("t12_batch_us", t_batch * 1e6, "us", "12 thrusters: exact runtime LP, Function.map (VM), per demand")
+    res.add("t12_loop_compiled_us", t_loop * 1e6, "us", "12 thrusters: runtime LP in a gcc-compiled mapaccum")
+    res.add("t12_cvxpy_dpp_us", t_cvx * 1e6, "us", "12 thrusters: cvxpy DPP re-solve with Clarabel, per demand")
+    res.add("ratio12_cvxpy_over_batch", t_cvx / t_batch, "-", "12 thrusters: speed-up of the batch law over cvxpy")
+    res.add("ratio12_cvxpy_over_loop", t_cvx / t_loop, "-", "12 thrusters: speed-up of the compiled law over cvxpy")
+    res.add("n12_feasible", int(feas.sum()), "-", f"of {k} demands re-solved by cvxpy (the rest infeasible)")
+    res.add("rel12_batch_vs_cvxpy", rel(u_b[:k][feas], u_cvx), "-", "max relative difference of the optima")
+    res.add("rel12_loop_vs_cvxpy", rel(u_loop[:k][feas], u_cvx), "-", "max relative difference of the optima")
+    agree = np.mean((flag_b[:k] == 0) == feas)
+    res.add("flag12_agreement", float(agree), "-", "fraction of demands where runtime flag = cvxpy feasibility")
+    return {"batch": t_batch, "loop": t_loop, "cvxpy": t_cvx}
 
 
 def check(result: StudyResult) -> list:
@@ -164,6 +257,11 @@ def check(result: StudyResult) -> list:
             "same optimum: generic exact LP vs cvxpy (misaligned layout)", r["rel_generic_vs_cvxpy"], "<=", 1e-9, "-"
         ),
         claim("fused loop accumulates the same impulse", r["loop_impulse_error"], "<=", 1e-12, "-"),
+        claim("12 thrusters: cvxpy DPP / runtime LP (batch)", r["ratio12_cvxpy_over_batch"], ">=", 100.0, "-"),
+        claim("12 thrusters: cvxpy DPP / runtime LP (compiled loop)", r["ratio12_cvxpy_over_loop"], ">=", 100.0, "-"),
+        claim("12 thrusters: same optimum, batch vs cvxpy", r["rel12_batch_vs_cvxpy"], "<=", 1e-9, "-"),
+        claim("12 thrusters: same optimum, compiled loop vs cvxpy", r["rel12_loop_vs_cvxpy"], "<=", 1e-9, "-"),
+        claim("12 thrusters: infeasible demands flagged as cvxpy does", r["flag12_agreement"], ">=", 1.0, "-"),
     ]
 
 
@@ -171,13 +269,15 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     """Bar chart of per-demand times (log scale)."""
     import matplotlib.pyplot as plt
 
-    times = result.data["times"]
-    fig, ax = plt.subplots(figsize=(7, 4))
-    names = list(times)
-    ax.bar(names, [times[n] * 1e6 for n in names])
+    times, t12 = result.data["times"], result.data["times12"]
+    fig, ax = plt.subplots(figsize=(8, 4))
+    names = [f"8 {n}" for n in times] + [f"12 {n}" for n in t12]
+    vals = [times[n] * 1e6 for n in times] + [t12[n] * 1e6 for n in t12]
+    ax.bar(names, vals, color=["C0"] * len(times) + ["C1"] * len(t12))
     ax.set_yscale("log")
     ax.set_ylabel("time per demand [us]")
-    ax.set_title("thrust distribution: runtime law vs convex solvers")
+    ax.set_title("thrust distribution: runtime law vs convex solvers (8 Walsh / 12 box thrusters)")
+    ax.tick_params(axis="x", labelrotation=30)
     fig.tight_layout()
     p = Path(out_dir) / "allocation_times.png"
     fig.savefig(p, dpi=110)

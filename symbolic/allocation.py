@@ -520,18 +520,24 @@ class Allocator:
         if "propellant" not in self._functions:
             g = self._tables()
             Fh, cp_, cm_ = self._facets()
+            nf = Fh.shape[0]
             v = ca.MX.sym("v_B", 6)
             vs = ca.if_else(_finite(v), v, ca.DM.zeros(6))
-            a = ca.mtimes(ca.DM(Fh), vs)
-            if self.u0 is not None:  # zero strictly inside: normalised facets, s = 1 / gauge
-                a = a / ca.DM(cp_)
+            if self.u0 is not None:  # zero strictly inside: facets normalised offline, s = 1 / gauge
+                Fh = Fh / cp_[:, None]
+            # one matrix-vector product for the facets and the dual vertices (V1 is linear in w = s v)
+            ay = ca.mtimes(ca.DM(np.vstack([Fh, g["Y"]])), vs)
+            a, yv = ay[:nf], ay[nf:]
+            if self.u0 is not None:
                 s = ca.fmin(1, 1 / ca.fmax(ca.mmax(ca.fmax(a, -a * ca.DM(cp_ / cm_))), 1e-300))
             else:
                 s = _gauge_scale(a, cp_, cm_)
             w = s * vs
             # best dual vertex (lexicographic: primary cost, then xi among the bases of a degenerate vertex)
-            V1 = ca.mtimes(ca.DM(g["Y"]), w) + ca.DM(g["h1"])
-            sel = V1[g["gidx"]] >= ca.mmax(V1)
+            V1 = s * yv + ca.DM(g["h1"])
+            best1 = ca.mmax(V1)
+            gidx = g["gidx"]
+            sel = (V1 if gidx == list(range(len(gidx))) else V1[gidx]) >= best1
             if g["Zd"].shape[0]:
                 key2 = ca.vertcat(ca.DM.zeros(g["n_nondegenerate"]), ca.mtimes(ca.DM(g["Zd"]), w) + ca.DM(g["h2d"]))
                 key2 = key2 + (sel - 1) * 1e300  # -1e300 off the best vertex
@@ -601,7 +607,7 @@ class Allocator:
             y = ca.fmin(ca.fmax(-ca.sum1(msM) / len(M), lo - ca.mmin(msM)), hi - ca.mmax(msM))
         ms = s * m
         u = ca.vertcat(*[ms[j] + (x if w[j] > 0 else y) for j in range(self.n)])
-        return u, s
+        return ca.fmin(ca.fmax(u, lo), hi), s  # round-off only
 
     def __call__(self, v_B, law: str = "propellant", strict: bool = False):
         """Evaluate a law on one demand ``(6,)`` or a batch ``(n, 6)`` (numpy) or a CasADi column.

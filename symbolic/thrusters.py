@@ -365,6 +365,58 @@ def walsh_layout(arm_B, dir_B, u_min: float, u_max: float) -> ThrusterLayout:
     return layout
 
 
+BOX12_SIGNS = (
+    # (force axis, force sign, position axis of the offset, offsets along it) for the 12 thrusters of box12_layout
+    (0, +1, 1, (+1, -1)),
+    (0, -1, 2, (+1, -1)),
+    (1, +1, 2, (+1, -1)),
+    (1, -1, 0, (+1, -1)),
+    (2, +1, 0, (+1, -1)),
+    (2, -1, 1, (+1, -1)),
+)
+"""Geometry of :func:`box12_layout`: two thrusters per signed axis, offset along a second axis."""
+
+
+def box12_layout(arm_B, u_min: float, u_max: float) -> ThrusterLayout:
+    """12 thrusters on the faces of a box, two per signed body axis: a redundant, single-failure tolerant set.
+
+    Thrusters pushing along ``+-e_i`` sit on the face opposite to the push (``-+ arm_i e_i``, the exhaust points
+    outwards), offset by ``+- arm_k e_k`` along a second axis ``k``, so that each pair gives a pure force
+    (both firing) or a force plus a torque about the third axis (one firing): ``+x`` pairs offset along y
+    (torque about z), ``-x`` along z (about y), ``+y`` along z (about x), ``-y`` along x (about z), ``+z``
+    along x (about y), ``-z`` along y (about x). Every torque axis is served by two pairs, so the columns
+    positively span R^6 (null vector ``1``) and do so after any single thruster fails
+    (:func:`single_failure_tolerance` is all True), unlike the 8-thruster Walsh set. Canuto et al. (2018),
+    Sec 9.3.
+
+    Parameters
+    ----------
+    arm_B : array_like, shape ``(3,)``
+        Box half-sizes ``(a, b, c)`` [m], all > 0.
+    u_min, u_max : float
+        Thrust range [N].
+
+    Returns
+    -------
+    ThrusterLayout
+        Thruster order: the rows of :data:`BOX12_SIGNS`, two thrusters each.
+    """
+    a = check_finite("arm_B", arm_B).reshape(-1)
+    if a.shape != (3,) or np.any(a <= 0):
+        raise InputError(f"arm_B: expected three box half-sizes > 0 [m], got {np.array2string(a)}")
+    r, d = [], []
+    for i, sgn, k, offs in BOX12_SIGNS:
+        for o in offs:
+            p = np.zeros(3)
+            p[i] = -sgn * a[i]
+            p[k] = o * a[k]
+            e = np.zeros(3)
+            e[i] = sgn
+            r.append(p)
+            d.append(e)
+    return ThrusterLayout(np.array(r), np.array(d), float(u_min), float(u_max))
+
+
 def thruster_model(
     n: int,
     T: float,
@@ -468,5 +520,7 @@ __all__ = [
     "walsh_gains",
     "walsh_wrench_function",
     "walsh_layout",
+    "BOX12_SIGNS",
+    "box12_layout",
     "thruster_model",
 ]

@@ -9,3 +9,7 @@ def test_bench_allocation_quick_same_optimum(tmp_path):
     for k in ("rel_batch_vs_cvxpy", "rel_loop_vs_cvxpy", "rel_python_vs_cvxpy", "rel_clarabel_vs_cvxpy"):
         assert m[k]["value"] <= 1e-9
     assert m["loop_impulse_error"]["value"] <= 1e-12
+    # 12-thruster row: the enumerated exact LP equals cvxpy and flags what cvxpy finds infeasible
+    assert m["rel12_batch_vs_cvxpy"]["value"] <= 1e-9 and m["rel12_loop_vs_cvxpy"]["value"] <= 1e-9
+    assert m["flag12_agreement"]["value"] == 1.0 and 0 < m["n12_feasible"]["value"] < 50
+    assert m["lp12_bases"]["value"] == 924
