@@ -41,6 +41,16 @@ CLARABEL_TIGHT = {
 """Clarabel settings used for the reference optimum (the runtime law is compared at 1e-9 relative)."""
 
 
+def _checked(B, u_min, u_max, objective: str, partial: bool) -> np.ndarray:
+    """Validated ``B`` of a distribution problem (objective, range, rank and positive spanning)."""
+    if objective not in OBJECTIVES:
+        raise InputError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+    B = check_finite("B", B)
+    check_thrust_range(u_min, u_max)
+    check_six_dof(B, positive=not partial)
+    return B
+
+
 def _scaling(B: np.ndarray, u_max: float) -> tuple[np.ndarray, float]:
     rn = np.linalg.norm(B, axis=1)
     return np.where(rn > 0, rn, 1.0), float(u_max)
@@ -71,20 +81,8 @@ class AllocationProblem:
         ``B`` cannot span 6 DOF with unilateral thrusters (rank reported), or the problem is not DPP.
     """
 
-    def __init__(
-        self,
-        B,
-        u_min: float,
-        u_max: float,
-        objective: str = "propellant",
-        settings: dict | None = None,
-        partial: bool = False,
-    ):
-        if objective not in OBJECTIVES:
-            raise InputError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
-        B = check_finite("B", B)
-        check_thrust_range(u_min, u_max)
-        check_six_dof(B, positive=not partial)
+    def __init__(self, B, u_min: float, u_max: float, objective="propellant", settings=None, partial=False):
+        B = _checked(B, u_min, u_max, objective, partial)
         self.B = B
         self.u_min, self.u_max = float(u_min), float(u_max)
         self.objective = objective
@@ -219,20 +217,8 @@ class ClarabelAllocation:
         As :class:`AllocationProblem`.
     """
 
-    def __init__(
-        self,
-        B,
-        u_min: float,
-        u_max: float,
-        objective: str = "propellant",
-        settings: dict | None = None,
-        partial: bool = False,
-    ):
-        if objective not in OBJECTIVES:
-            raise InputError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
-        B = check_finite("B", B)
-        check_thrust_range(u_min, u_max)
-        check_six_dof(B, positive=not partial)
+    def __init__(self, B, u_min: float, u_max: float, objective="propellant", settings=None, partial=False):
+        B = _checked(B, u_min, u_max, objective, partial)
         self.B, self.u_min, self.u_max, self.objective = B, float(u_min), float(u_max), objective
         self._rn, self._us = _scaling(B, u_max)
         n = B.shape[1]
