@@ -229,8 +229,14 @@ class StabilityCheck:
         ``|V||dP_k|`` or ``|S||dH_k|`` per uncertainty.
     n_unstable : int or None
         Exact number of unstable closed-loop poles of the uncertain loop (argument principle), when every
-        uncertainty has a complex response; None otherwise.
+        uncertainty has a complex response; None otherwise (``basis`` says why).
     eta_max : float
+    rigorous : bool
+        True for a whole-loop sensitivity (a sufficient small-gain condition for the uncertain loop);
+        False for a predictor-only sensitivity, where the check is the book's approximation.
+    basis : str
+        What the result stands on, in one sentence (the approximation and its validity, and why
+        ``n_unstable`` is or is not counted).
     """
 
     holds: bool
@@ -243,6 +249,8 @@ class StabilityCheck:
     terms: dict = field(repr=False)
     n_unstable: int | None = None
     eta_max: float = 1.0
+    rigorous: bool = True
+    basis: str = ""
 
 
 def _winding_unstable(sens: Sensitivity, responses: Sequence[Callable], n_grid: int) -> int:
@@ -300,6 +308,9 @@ def stability_inequality(
     Returns
     -------
     StabilityCheck
+        ``rigorous`` and ``basis`` say whether the result is the small-gain condition of the whole loop or
+        the book's predictor-only approximation (valid when the control law is much faster than the
+        predictor), and why ``n_unstable`` is or is not counted.
 
     Raises
     ------
@@ -337,11 +348,29 @@ def stability_inequality(
     eta = float(eta_f[k])
     bad = eta_f >= eta_max
     n_unst = None
-    if exact and sens.what == "loop" and all(u.response is not None and u.acts_on == "V" for u in uncertainties):
-        n_unst = _winding_unstable(sens, [u.response for u in uncertainties], n_grid)
+    complex_ok = all(u.response is not None and u.acts_on == "V" for u in uncertainties)
+    if sens.what == "loop":
+        rigorous = True
+        if exact and complex_ok:
+            n_unst = _winding_unstable(sens, [u.response for u in uncertainties], n_grid)
+            basis = "whole-loop sensitivity: small-gain condition; unstable poles counted exactly (argument principle)"
+        else:
+            basis = (
+                "whole-loop sensitivity: small-gain condition; unstable poles not counted ("
+                + ("exact=False" if not exact else "an uncertainty has no complex response or acts on S")
+                + ")"
+            )
+    else:
+        rigorous = False
+        basis = (
+            "predictor-only sensitivity: the book's approximation of the loop (Canuto et al. 2018, Sec 14.4), "
+            "valid when the control law is much faster than the predictor; not a proof for the whole loop "
+            "(use loop_sensitivity(controller, plant) for that and for the exact count of unstable poles)"
+        )
     return StabilityCheck(
-        bool(eta < eta_max), float(eta_max - eta), eta, float(fr[k]), _bands(fr, bad), fr, eta_f, terms, n_unst, eta_max
-    )
+        bool(eta < eta_max), float(eta_max - eta), eta, float(fr[k]), _bands(fr, bad), fr, eta_f, terms, n_unst,
+        eta_max, rigorous, basis,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)

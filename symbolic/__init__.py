@@ -24,6 +24,7 @@ from .model import (
     augment,
     connect,
     discretize,
+    discretize_delayed,
     fix_parameters,
     linear_matrices,
     names_of,

@@ -645,6 +645,18 @@ def linear_matrices(model: Model, t=0.0, x=None, u=None, w=None, p=None) -> dict
     return out
 
 
+def _check_lti(model: Model, s: dict, what: str) -> None:
+    """Refuse a model that is not linear time-invariant in ``(x, u, w)`` (affine terms allowed)."""
+    rhs = s["rhs"]
+    z = ca.vertcat(s["x"], s["u"], s["w"])
+    hess_free = not ca.depends_on(ca.jacobian(rhs, z), ca.vertcat(z, s["t"])) if z.numel() else True
+    if not hess_free or ca.depends_on(rhs, s["t"]):
+        raise ModelError(
+            f"{what}: {model.name} is not linear time-invariant in (x, u, w); use method='rk4' or "
+            "linearize it first (emcraft.design.linearize)"
+        )
+
+
 def discretize(model: Model, T: float, method: str = "rk4", substeps: int = 1, p=None) -> Model:
     """Continuous model -> discrete model of period ``T`` with ``u`` and ``w`` held over each period.
 
@@ -692,14 +704,7 @@ def discretize(model: Model, T: float, method: str = "rk4", substeps: int = 1, p
         return _rebuild(model, s, xn, s["y"], kind="discrete", T=float(T))
     if method != "zoh":
         raise ModelError(f"method: expected 'rk4', 'zoh' or 'euler', got {method!r}")
-    rhs = s["rhs"]
-    z = ca.vertcat(s["x"], s["u"], s["w"])
-    hess_free = not ca.depends_on(ca.jacobian(rhs, z), ca.vertcat(z, s["t"])) if z.numel() else True
-    if not hess_free or ca.depends_on(rhs, s["t"]):
-        raise ModelError(
-            f"method='zoh': {model.name} is not linear time-invariant in (x, u, w); use method='rk4' or "
-            "linearize it first (emcraft.design.linearize)"
-        )
+    _check_lti(model, s, "method='zoh'")
     pv = model.p(p)
     mats = linear_matrices(model, 0.0, p=pv)
     nx, nu, nw = model.nx, model.nu, model.nw
@@ -728,6 +733,96 @@ def discretize(model: Model, T: float, method: str = "rk4", substeps: int = 1, p
     return _rebuild(
         model, s, xn, y, p=p_keep, defaults={n: pv[model.params.index(n)] for n in used}, kind="discrete", T=float(T)
     )
+
+
+def discretize_delayed(model: Model, T: float, tau: float, *, p=None, name: str | None = None) -> Model:
+    """Exact ZOH discretisation of a continuous LTI model whose commands arrive ``tau`` seconds late.
+
+    ``tau = d T + delta`` with ``0 <= delta < T`` (a fractional, sub-sample delay when ``delta > 0``): over
+    ``[t_i, t_i + delta)`` the plant sees ``u(i - d - 1)``, over ``[t_i + delta, t_(i+1))`` it sees
+    ``u(i - d)``, so ``x(i+1) = Phi x + G1 u(i-d-1) + G0 u(i-d) + Gw w`` with ``G0 = int_0^(T-delta) e^(A s) B
+    ds``, ``G1 = e^(A (T-delta)) int_0^delta e^(A s) B ds`` (disturbances are not delayed). The past commands
+    are states ``{input}_buf_k`` = ``u(i-1-k)``, ``k = 0 .. d`` (``d - 1`` when ``delta = 0``).
+
+    Parameters
+    ----------
+    model : Model
+        Continuous, linear time-invariant in ``(x, u, w)``.
+    T : float
+        Period [s].
+    tau : float
+        Command delay [s], ``>= 0``.
+    p : mapping or array, optional
+        Parameter values (default the defaults); they are fixed.
+    name : str, optional
+        Default ``{model.name}_delayed``.
+
+    Returns
+    -------
+    Model
+        Discrete at ``T``; states ``model.states`` then the buffers; same inputs, disturbances and outputs
+        (the output's feedthrough uses the command applied at ``t_i``). With ``tau = 0`` it equals
+        ``discretize(model, T, "zoh")``.
+
+    Raises
+    ------
+    ModelError
+        A discrete or nonlinear model, ``T <= 0`` or ``tau < 0`` (non-finite included).
+
+    Notes
+    -----
+    Canuto et al. (2018), Sec 13.2 (sampled-data systems); the plant of the delay uncertainty of the
+    stability inequality, Sec 14.4, computed exactly instead of bounded.
+    """
+    if model.kind != "continuous":
+        raise ModelError(f"model: {model.name} is discrete; discretize_delayed takes the continuous plant")
+    if not np.isfinite(T) or T <= 0:
+        raise ModelError(f"T: expected a sampling period > 0 [s], got {T}")
+    if not np.isfinite(tau) or tau < 0:
+        raise ModelError(f"tau: expected a delay >= 0 [s], got {tau}")
+    s = model.symbolic()
+    _check_lti(model, s, "discretize_delayed")
+    from scipy.linalg import expm
+
+    pv = model.p(p)
+    mats = linear_matrices(model, 0.0, p=pv)
+    nx, nu, nw = model.nx, model.nu, model.nw
+    d = int(np.floor(tau / T + 1e-12))
+    delta = max(tau - d * T, 0.0)
+    if delta < 1e-12 * T:
+        delta = 0.0
+
+    def vanloan(t):
+        M = np.zeros((nx + nu + nw + 1, nx + nu + nw + 1))
+        M[:nx, :nx], M[:nx, nx : nx + nu] = mats["A"], mats["B"]
+        M[:nx, nx + nu : nx + nu + nw], M[:nx, -1] = mats["G"], mats["f0"]
+        E = expm(M * t)
+        return E[:nx, :nx], E[:nx, nx : nx + nu], E[:nx, nx + nu : nx + nu + nw], E[:nx, -1]
+
+    Phi, _, Gw, Gc = vanloan(T)
+    Phi_a, G0, _, _ = vanloan(T - delta)
+    _, Gd, _, _ = vanloan(delta)
+    G1 = Phi_a @ Gd
+    nb = d + 1 if delta > 0 else d
+    buf = [symbols([f"{n}_buf_{k}" for n in model.inputs]) for k in range(nb)]
+    u = s["u"]
+    hist = [u] + buf  # hist[k] = u(i - k)
+    x = s["x"]
+    xn = ca.mtimes(ca.DM(Phi), x) + ca.DM(Gc)
+    if nu:
+        xn += ca.mtimes(ca.DM(G0), hist[d])
+        if delta > 0:
+            xn += ca.mtimes(ca.DM(G1), hist[d + 1])
+    if nw:
+        xn += ca.mtimes(ca.DM(Gw), s["w"])
+    applied = hist[d + 1] if delta > 0 else hist[d]
+    y = model.output(s["t"], x, applied, s["w"], ca.DM(pv))
+    rhs = ca.vertcat(xn, *[hist[k] for k in range(nb)])
+    return Model.build(
+        name or f"{model.name}_delayed", t=s["t"], x=ca.vertcat(x, *buf), u=u if nu else None,
+        w=s["w"] if nw else None, rhs=rhs, y=y, outputs=list(model.outputs), kind="discrete", T=float(T),
+        units=dict(model.units),
+    )  # fmt: skip
 
 
 def connect(
@@ -888,6 +983,7 @@ __all__ = [
     "rk4_step",
     "linear_matrices",
     "discretize",
+    "discretize_delayed",
     "connect",
     "augment",
 ]

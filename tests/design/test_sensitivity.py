@@ -165,7 +165,14 @@ def test_uncertainty_models_and_combination():
     a = stability_inequality(ls, [parametric_uncertainty(0.2)])
     b = stability_inequality(ls, [parametric_uncertainty(0.2), delay_uncertainty(0.05)])
     assert b.eta > a.eta and a.n_unstable is None
+    assert a.rigorous and "unstable poles not counted" in a.basis
     assert np.isclose(a.eta, 0.2 * ls.V_mag.max())
+    # predictor-only: the book's approximation, said so in the result instead of a silent n_unstable=None
+    sp = predictor_sensitivity(pr, frequency_grid(T, 1e-4, 300))
+    p = stability_inequality(sp, [delay_uncertainty(0.05)])
+    assert not p.rigorous and p.n_unstable is None
+    assert "book's approximation" in p.basis and "much faster than the predictor" in p.basis
+    assert "book's approximation" in repr(p)
     with pytest.raises(NonFiniteError):
         stability_inequality(ls, [Uncertainty("bad", lambda f: f * np.nan)])
 
