@@ -35,13 +35,178 @@ BOOK_RC = {
 """matplotlib rc parameters of the book style."""
 
 
+TAB10 = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
+"""matplotlib's ``tab10`` colours (``C0``..``C9``)."""
+LINESTYLES = ("-", "--", "-.", ":")
+"""Line styles of the style cycle: the ten ``tab10`` colours solid, then dashed, dash-dotted, dotted."""
+
+
 @contextmanager
 def book_style():
-    """Context manager applying :data:`BOOK_RC`."""
+    """Context manager applying :data:`BOOK_RC` and a cycle of 40 distinct colour/line-style pairs."""
     import matplotlib as mpl
+    from cycler import cycler
 
-    with mpl.rc_context(BOOK_RC):
+    cyc = cycler(linestyle=list(LINESTYLES)) * cycler(color=TAB10)
+    with mpl.rc_context({**BOOK_RC, "axes.prop_cycle": cyc}):
         yield
+
+
+def _line_points(ax, line, n_min: int = 200) -> np.ndarray:
+    """Display coordinates of a line's vertices, densified so that a short line is sampled too."""
+    xy = np.asarray(line.get_xydata(), dtype=float)
+    if xy.ndim != 2 or xy.shape[0] == 0:
+        return np.zeros((0, 2))
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    if xy.shape[0] == 0:
+        return np.zeros((0, 2))
+    pts = line.get_transform().transform(xy)
+    if 1 < pts.shape[0] < n_min:
+        s = np.linspace(0, pts.shape[0] - 1, n_min)
+        i = np.minimum(np.floor(s).astype(int), pts.shape[0] - 2)
+        f = (s - i)[:, None]
+        pts = pts[i] * (1 - f) + pts[i + 1] * f
+    return pts
+
+
+def legend_overlap(ax, renderer=None) -> float:
+    """Largest fraction of any visible line's (or scatter's) points that falls under the axes' legend.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    renderer : optional
+        The canvas renderer (drawn once when omitted).
+
+    Returns
+    -------
+    float
+        0 when the legend covers no data (or there is no legend), up to 1.
+    """
+    leg = ax.get_legend()
+    if leg is None or not leg.get_visible():
+        return 0.0
+    if renderer is None:
+        ax.figure.canvas.draw()
+        renderer = ax.figure.canvas.get_renderer()
+    box = leg.get_window_extent(renderer)
+    axbox = ax.get_window_extent(renderer)
+    worst = 0.0
+    sets = [_line_points(ax, ln) for ln in ax.get_lines() if ln.get_visible()]
+    for c in ax.collections:
+        offs = np.asarray(c.get_offsets(), dtype=float)
+        if c.get_visible() and offs.ndim == 2 and offs.shape[0]:
+            sets.append(c.get_offset_transform().transform(offs))
+    for pts in sets:
+        inside_ax = (
+            (pts[:, 0] >= axbox.x0) & (pts[:, 0] <= axbox.x1) & (pts[:, 1] >= axbox.y0) & (pts[:, 1] <= axbox.y1)
+        )
+        if not inside_ax.any():
+            continue
+        p = pts[inside_ax]
+        under = (p[:, 0] >= box.x0) & (p[:, 0] <= box.x1) & (p[:, 1] >= box.y0) & (p[:, 1] <= box.y1)
+        worst = max(worst, float(under.mean()))
+    return worst
+
+
+_GREEK = "alpha beta gamma delta epsilon eta theta kappa lambda mu nu xi pi rho sigma tau phi chi psi omega".split()
+_GREEK_RE = None
+
+
+def mathtext_label(text: str) -> str:
+    """A plain label with units in mathtext: ``"ASD [um/s^2/sqrt(Hz)]"`` -> ``ASD [$\\mu$m/s$^{2}$/$\\sqrt{Hz}$]``.
+
+    Inside the brackets: ``^N`` exponents, ``sqrt(X)``, the ``u`` micro prefix of ``um``, ``urad``,
+    ``us``, ``uN``, ``ug``. Outside them: frame-annotated symbols ``omega_BO`` -> ``$\\omega_{BO}$``
+    (Greek names only, so ``V_kep`` stays as written). Labels already holding ``$`` are left alone.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+    """
+    import re
+
+    global _GREEK_RE
+    if not text or "$" in text:
+        return text
+    if _GREEK_RE is None:
+        _GREEK_RE = re.compile(r"(\|?)\b(" + "|".join(_GREEK) + r")(?:_([A-Za-z0-9]+))?\b(\|?)")
+
+    def unit(m):
+        u = m.group(1)
+        u = re.sub(r"sqrt\(([^()]+)\)", r"$\\sqrt{\1}$", u)
+        u = re.sub(r"\^\(?(-?[0-9.]+(?:/[0-9]+)?)\)?", r"$^{\1}$", u)
+        u = re.sub(r"(?<![A-Za-z])u(m|rad|s|N|g|Nm|T)\b", r"$\\mu$\1", u)
+        return "[" + u + "]"
+
+    def greek(m):
+        bar1, name, sub, bar2 = m.groups()
+        inner = "\\" + name + (f"_{{{sub}}}" if sub else "")
+        if bar1 and bar2:
+            inner = f"|{inner}|"
+        else:
+            inner = (bar1 or "") + inner + (bar2 or "")
+        return f"${inner}$"
+
+    parts = re.split(r"(\[[^\[\]]*\])", text)
+    out = []
+    for part in parts:
+        if part.startswith("[") and part.endswith("]"):
+            out.append(unit(re.match(r"\[(.*)\]", part)))
+        else:
+            out.append(_GREEK_RE.sub(greek, part))
+    return "".join(out)
+
+
+def mathtext_labels(fig) -> None:
+    """Apply :func:`mathtext_label` to every axis label, title and legend entry of ``fig``.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    """
+    for ax in fig.axes:
+        ax.set_xlabel(mathtext_label(ax.get_xlabel()))
+        ax.set_ylabel(mathtext_label(ax.get_ylabel()))
+        ax.set_title(mathtext_label(ax.get_title()))
+        leg = ax.get_legend()
+        if leg is not None:
+            for t in leg.texts:
+                t.set_text(mathtext_label(t.get_text()))
+
+
+def place_legends(fig, *, max_inside: int = 6, tolerance: float = 0.01) -> None:
+    """Keep every axes legend off the data: inside where it covers none, else outside on the right.
+
+    A legend of more than ``max_inside`` entries, or one that covers more than ``tolerance`` of a line's
+    points at its place and at matplotlib's ``"best"`` place, goes outside the axes (upper left of the
+    right margin); :func:`save` then makes room for it.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    max_inside : int
+    tolerance : float
+    """
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        if leg is None:
+            continue
+        if len(leg.texts) <= max_inside:
+            if legend_overlap(ax, r) <= tolerance:
+                continue
+            leg.set_loc("best")
+            fig.canvas.draw()
+            if legend_overlap(ax, r) <= tolerance:
+                continue
+        leg.set_loc("upper left")
+        leg.set_bbox_to_anchor((1.01, 1.0), transform=ax.transAxes)
 
 
 def _axes(ax):
@@ -257,13 +422,16 @@ def plot_envelope(
     return ax
 
 
-def save(ax_or_fig, path: str | Path) -> Path:
-    """Save a figure as PNG and close it.
+def save(ax_or_fig, path: str | Path, *, dpi: float | None = None) -> Path:
+    """Save a figure as PNG and close it: units in mathtext (:func:`mathtext_labels`), every legend kept
+    off the data (:func:`place_legends`).
 
     Parameters
     ----------
     ax_or_fig : matplotlib Axes or Figure
     path : str or Path
+    dpi : float, optional
+        Default ``savefig.dpi`` of the rc (130 in :func:`book_style`).
 
     Returns
     -------
@@ -274,10 +442,26 @@ def save(ax_or_fig, path: str | Path) -> Path:
     fig = ax_or_fig.figure if hasattr(ax_or_fig, "figure") and not hasattr(ax_or_fig, "savefig") else ax_or_fig
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path)
+    mathtext_labels(fig)
+    place_legends(fig)
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return path
 
 
-__all__ = ["BOOK_RC", "book_style", "plot_signals", "plot_error", "plot_asd", "plot_envelope", "save"]
+__all__ = [
+    "BOOK_RC",
+    "LINESTYLES",
+    "mathtext_label",
+    "mathtext_labels",
+    "legend_overlap",
+    "place_legends",
+    "book_style",
+    "plot_signals",
+    "plot_error",
+    "plot_asd",
+    "plot_envelope",
+    "save",
+]

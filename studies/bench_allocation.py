@@ -33,6 +33,7 @@ import numpy as np
 
 from ..design.allocation import AllocationProblem, ClarabelAllocation
 from ..design.layout import BoxSet, sample_requirements, synthesize_walsh_layout
+from ..sim.plots import save as save_figure
 from ..symbolic.allocation import Allocator
 from ..symbolic.codegen import compile_function
 from ..symbolic.errors import InfeasibleAllocation
@@ -280,6 +281,6 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     ax.tick_params(axis="x", labelrotation=30)
     fig.tight_layout()
     p = Path(out_dir) / "allocation_times.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     return [p]

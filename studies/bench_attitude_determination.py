@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..sim.plots import save as save_figure
 from ..symbolic import determination as D
 from ..symbolic.attitude import dcm_from_quat, quat_error, rotvec_from_quat
 from ..symbolic.rotation_interop import align_vectors_q
@@ -169,6 +170,6 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     ax.set_title("Attitude determination throughput")
     fig.tight_layout()
     p = Path(out_dir) / "throughput.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     return [p]

@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from ..sim.integrate import integrate
+from ..sim.plots import save as save_figure
 from ..symbolic.constants import R_EARTH
 from ..symbolic.orbits import orbit_model, rv_from_elements
 from ..symbolic.perturbed import sun_synchronous_inclination
@@ -260,6 +261,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
         ax2.text(i, v, f"{v:.3g}", ha="center", va="bottom", fontsize=8)
     fig.tight_layout()
     path = Path(out_dir) / "bench_orbit.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from ..sim.integrate import rk4_map
+from ..sim.plots import save as save_figure
 from ..symbolic.codegen import compile_function, max_relative_difference
 from ..symbolic.rigid_body import rigid_body_model
 from .framework import StudyResult, claim
@@ -138,6 +139,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
         ax.text(i, v, f"{v:.3g}", ha="center", va="bottom")
     fig.tight_layout()
     path = Path(out_dir) / "bench_rigid_body.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

@@ -32,6 +32,7 @@ import numpy as np
 
 from ..design.linearize import linearize
 from ..sim.integrate import integrate
+from ..sim.plots import save as save_figure
 from ..symbolic.atmosphere import altitude, density_exponential, drag_acceleration
 from ..symbolic.constants import MU_EARTH, OMEGA_EARTH, R_EARTH
 from ..symbolic.gravity import zonal_acceleration
@@ -233,6 +234,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     ax2.set_title("drag: monotone energy decrease", fontsize=9)
     fig.tight_layout()
     path = Path(out_dir) / "ch03_orbit_stability.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..design.disturbance_fit import fit_psd, log_bins
 from ..sim.integrate import integrate
+from ..sim.plots import save as save_figure
 from ..symbolic.aero import DiffuseGas, aero_force_torque, aero_stiffness, atmosphere_relative_velocity
 from ..symbolic.atmosphere import altitude, density_exponential
 from ..symbolic.constants import R_EARTH
@@ -303,7 +304,7 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     ax.legend(fontsize=8)
     fig.tight_layout()
     p = Path(out_dir) / "goce_drag_psd.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
 
@@ -322,7 +323,7 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     axes[0].set_title("GOCE-like panel model along a 255 km sun-synchronous orbit (two orbits)")
     fig.tight_layout()
     p = Path(out_dir) / "goce_drag_time.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
     return paths

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..sim.integrate import integrate
+from ..sim.plots import save as save_figure
 from ..symbolic.constants import DAY, MU_EARTH, R_EARTH, SUN_SYNC_RATE
 from ..symbolic.orbits import eccentricity_vector, orbit_model, orbital_period, rv_from_elements
 from ..symbolic.perturbed import frozen_eccentricity, sun_synchronous_inclination
@@ -238,6 +239,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     axs[2].legend(fontsize=8)
     fig.tight_layout()
     path = Path(out_dir) / "ch05_frozen_sun_synchronous.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

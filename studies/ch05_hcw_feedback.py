@@ -28,6 +28,7 @@ import numpy as np
 from ..design.hcw import hcw_decoupled_feedback
 from ..design.linearize import linearize
 from ..sim.integrate import integrate
+from ..sim.plots import save as save_figure
 from ..symbolic.constants import MU_EARTH, R_EARTH
 from ..symbolic.model import Model
 from ..symbolic.relative import relative_two_body_model
@@ -211,6 +212,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     axs[2].set_title("closed-loop poles (units of n)", fontsize=9)
     fig.tight_layout()
     path = Path(out_dir) / "ch05_hcw_feedback.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

@@ -29,6 +29,7 @@ from scipy.linalg import solve_continuous_lyapunov, solve_discrete_lyapunov
 
 from ..design import eigenvalue_distance, linearize
 from ..sim.integrate import integrate, simulate_discrete
+from ..sim.plots import save as save_figure
 from ..symbolic.attitude import quat_kinematics_matrix
 from ..symbolic.model import Model, connect, discretize, rename, symbols
 from .framework import StudyResult, claim
@@ -283,6 +284,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     axes[1].set_title("Lyapunov functions")
     fig.tight_layout()
     path = Path(out_dir) / "kinematic_feedback.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

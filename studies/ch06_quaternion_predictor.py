@@ -53,6 +53,7 @@ import numpy as np
 from ..design.emc import design_predictor, embedded_model, integrator_chain
 from ..design.random import first_guess_bandwidth
 from ..sim.integrate import integrate
+from ..sim.plots import save as save_figure
 from ..symbolic.attitude import (
     quat_error,
     quat_kinematics_matrix,
@@ -256,6 +257,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     fig.suptitle("gyro + star tracker: EMC quaternion predictor vs MEKF")
     fig.tight_layout()
     path = Path(out_dir) / "quaternion_predictor.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

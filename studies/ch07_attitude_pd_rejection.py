@@ -56,6 +56,7 @@ from ..design.emc import (
 from ..design.poles import spread_geometric
 from ..design.sensitivity import closed_loop
 from ..sim.closed_loop import ClosedLoop, Sensor
+from ..sim.plots import save as save_figure
 from ..symbolic.attitude import small_angle_error
 from ..symbolic.controller import Controller
 from ..symbolic.model import augment, discretize, symbols
@@ -262,6 +263,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     fig.suptitle("star-tracker-only predictor + PD with disturbance rejection (GOCE-like body)")
     fig.tight_layout()
     path = Path(out_dir) / "attitude_pd_rejection.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

@@ -46,6 +46,7 @@ import casadi as ca
 import numpy as np
 
 from ..sim.closed_loop import ClosedLoop, Sensor
+from ..sim.plots import save as save_figure
 from ..symbolic.controller import Controller
 from ..symbolic.magnetic import igrf_dipole
 from ..symbolic.model import symbols
@@ -274,6 +275,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     axes[2].set_title("torquer dipole (k_opt)")
     fig.tight_layout()
     path = Path(out_dir) / "bdot_detumbling.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

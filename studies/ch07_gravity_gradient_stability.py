@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..design import eigenvalue_distance, linearize
+from ..sim.plots import save as save_figure
 from ..symbolic.constants import MU_EARTH, R_EARTH
 from ..symbolic.rigid_body import (
     gravity_gradient_coefficients,
@@ -166,6 +167,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     path = Path(out_dir) / "gg_stability_map.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

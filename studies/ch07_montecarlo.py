@@ -206,6 +206,7 @@ def run(cfg: Config) -> StudyResult:
     res.add("n_runs", s.n_runs, "runs")
     res.add("n_ok", s.n_ok, "runs")
     res.add("n_failed", s.n_failed, "runs", "non-finite runs (marked failed with their seeds)")
+    res.add("n_computed_this_session", s.n_computed, "runs", "the others were in the store (a resumed campaign)")
     res.add(
         "pass_rate",
         rate,

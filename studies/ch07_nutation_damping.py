@@ -24,6 +24,7 @@ import numpy as np
 
 from ..design import eigenvalue_distance, linearize
 from ..sim.integrate import integrate
+from ..sim.plots import save as save_figure
 from ..symbolic.model import Model, connect, symbols
 from ..symbolic.rigid_body import RATE_STATES, rigid_body_model
 from .framework import StudyResult, claim
@@ -190,6 +191,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     fig.suptitle("active nutation damping")
     fig.tight_layout()
     path = Path(out_dir) / "nutation_damping.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..design import linearize
 from ..sim.integrate import rk4_map
+from ..sim.plots import save as save_figure
 from ..symbolic.codegen import compile_function
 from ..symbolic.rigid_body import angular_momentum_N, kinetic_energy, rigid_body_model
 from .framework import StudyResult, claim, holds
@@ -161,6 +162,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     ax2.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     path = Path(out_dir) / "torque_free.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

@@ -45,6 +45,7 @@ import numpy as np
 from ..design.emc import assemble_controller, design_control_law, design_predictor, embedded_model, integrator_chain
 from ..design.poles import spread_geometric
 from ..sim.closed_loop import ClosedLoop, Sensor, white_noise_sensor
+from ..sim.plots import save as save_figure
 from ..sim.requirements import ape
 from ..symbolic.attitude import small_angle_error
 from ..symbolic.controller import Controller
@@ -266,6 +267,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     axes[2].set_title("desaturation dipole")
     fig.tight_layout()
     path = Path(out_dir) / "wheels_magnetic.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

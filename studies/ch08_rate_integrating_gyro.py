@@ -35,6 +35,7 @@ from scipy.signal import place_poles
 
 from ..design.emc import design_control_law, design_predictor, embedded_model, integrator_chain
 from ..sim.integrate import simulate_discrete
+from ..sim.plots import save as save_figure
 from ..symbolic.gyro import (
     RIG_DEFAULTS,
     RigEmbeddedModel,
@@ -320,6 +321,6 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     axs[2].grid(True, alpha=0.3)
     fig.tight_layout()
     p = out / "rig_loop.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     return [p]

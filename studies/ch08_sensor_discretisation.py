@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..sim.plots import save as save_figure
 from ..symbolic.sensor_errors import DEG, FLICKER_FLOOR, ErrorModel, allan_deviation, log_slope
 from .framework import StudyResult, claim
 
@@ -203,6 +204,6 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
         ax.legend(fontsize=8)
     fig.tight_layout()
     p = out / "allan_deviation.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     return [p]

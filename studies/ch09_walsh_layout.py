@@ -29,6 +29,7 @@ import numpy as np
 
 from ..design.allocation import AllocationProblem
 from ..design.layout import BoxSet, EllipsoidSet, sample_requirements, synthesize_walsh_layout, verify_layout
+from ..sim.plots import save as save_figure
 from ..symbolic.allocation import Allocator
 from ..symbolic.errors import InfeasibleAllocation
 from .framework import StudyResult, claim, holds
@@ -279,7 +280,7 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     ax[2].legend()
     fig.tight_layout()
     p = out / "thrust_histories.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
 
@@ -307,7 +308,7 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     fig.suptitle("Walsh layout (box design): feasible envelope vs requirement sets")
     fig.tight_layout()
     p = out / "envelopes.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
 
@@ -317,7 +318,7 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     ax.set_ylabel("sampled demands")
     fig.tight_layout()
     p = out / "saving_histogram.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
     return paths

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
+from ..sim.plots import save as save_figure
 from ..symbolic import determination as D
 from ..symbolic.attitude import dcm_from_quat, quat_error, rotvec_from_quat
 from .framework import StudyResult, claim
@@ -360,7 +361,7 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
         fig.suptitle(f"Attitude error distributions vs predicted covariances ({group.replace('_', '/')})")
         fig.tight_layout()
         p = out / f"errors_{group}.png"
-        fig.savefig(p, dpi=110)
+        save_figure(fig, p)
         plt.close(fig)
         paths.append(p)
 
@@ -376,7 +377,7 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     ax.set_title("Consistency of the predicted covariances")
     fig.tight_layout()
     p = out / "nees.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
 
@@ -395,7 +396,7 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
         ax.legend()
     fig.tight_layout()
     p = out / "direction_errors.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
 
@@ -413,7 +414,7 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     axs[0].legend(fontsize=7, title="separation")
     fig.tight_layout()
     p = out / "triad_over_quest_sweep.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
     return paths

@@ -61,6 +61,7 @@ from ..design.random import first_guess_bandwidth
 from ..design.sensitivity import closed_loop, frequency_grid, loop_sensitivity, predictor_sensitivity
 from ..design.tuner import tune_spread
 from ..sim.integrate import integrate
+from ..sim.plots import save as save_figure
 from ..symbolic.model import Model, symbols
 from ..symbolic.spectral import band_rms, welch_psd
 from .framework import StudyResult, claim, holds
@@ -562,11 +563,11 @@ def plot(result: StudyResult, out_dir) -> list:
         title="ch14: S, V, asymptotes and the stability bound",
     )
     paths.append(out / "sensitivity.png")
-    fig.savefig(paths[-1], dpi=120)
+    save_figure(fig, paths[-1])
     plt.close(fig)
     fig = plot_stability([d["a_n"]["stab"], d["a_p"]["stab"]], ["nominal", "pushed"])
     paths.append(out / "stability_inequality.png")
-    fig.savefig(paths[-1], dpi=120)
+    save_figure(fig, paths[-1])
     plt.close(fig)
     fw, St, Sp = d["welch"]
     for key, chk, S in (("tracking", d["a_n"]["perf_track"], St), ("prediction", d["a_n"]["perf_pred"], Sp)):
@@ -574,7 +575,7 @@ def plot(result: StudyResult, out_dir) -> list:
         fig.axes[0].set_title(f"{key} error: predicted, required and simulated ASD")
         fig.tight_layout()
         paths.append(out / f"performance_{key}.png")
-        fig.savefig(paths[-1], dpi=120)
+        save_figure(fig, paths[-1])
         plt.close(fig)
     fig, ax = plt.subplots(3, 1, figsize=(8, 7.5), sharex=False)
     s = d["sim_n"]
@@ -595,6 +596,6 @@ def plot(result: StudyResult, out_dir) -> list:
     ax[2].legend(fontsize=8)
     fig.tight_layout()
     paths.append(out / "time_responses.png")
-    fig.savefig(paths[-1], dpi=120)
+    save_figure(fig, paths[-1])
     plt.close(fig)
     return paths

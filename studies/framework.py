@@ -617,8 +617,11 @@ def run_study(
                 import matplotlib
 
                 matplotlib.use("Agg")
+                from ..sim.plots import book_style
+
                 phase("figures")
-                paths = [Path(p) for p in (mod.plot(result, out) or [])]
+                with book_style():
+                    paths = [Path(p) for p in (mod.plot(result, out) or [])]
     except BaseException:
         for d in created:  # the deepest first
             try:
