@@ -69,13 +69,17 @@ from .systems import observability
 
 
 # ---------------------------------------------------------------------- disturbance dynamics
-def integrator_chain(name: str, order: int, T: float) -> Model:
+def integrator_chain(name: str, order: int, T: float, form: str = "exact") -> Model:
     """Discrete disturbance model: a chain of ``order`` integrators (random walk, integrated random walk...).
 
     States ``{name}_0 .. {name}_{order-1}`` (``{name}_k`` ~ k-th time derivative of the disturbance),
-    output ``{name}`` = ``{name}_0``. The transition is the exact sampling of the continuous chain,
-    ``Ad = expm(J T)`` (upper triangular with ``T**k/k!``), so every eigenvalue is exactly 1. There are no
-    inputs: the noise design of :func:`embedded_model` says where noise enters.
+    output ``{name}`` = ``{name}_0``. With ``form="exact"`` the transition is the exact sampling of the
+    continuous chain, ``Ad = expm(J T)`` (upper triangular with ``T**k/k!``); with ``form="accumulator"``
+    it is the book's chain of unit accumulators ``x_k(i+1) = x_k(i) + x_(k+1)(i)`` (``Ad = I + J``, state
+    ``k`` in units of ``T**k`` times the k-th derivative), for which the placed gains are the book's
+    closed forms (the elementary symmetric functions of the complementary eigenvalues for a chain measured
+    at its head). Every eigenvalue is exactly 1 in both forms. There are no inputs: the noise design of
+    :func:`embedded_model` says where noise enters.
 
     Parameters
     ----------
@@ -85,6 +89,7 @@ def integrator_chain(name: str, order: int, T: float) -> Model:
         1 = random walk / constant, 2 = drift, ...
     T : float
         Period [s].
+    form : {"exact", "accumulator"}
 
     Returns
     -------
@@ -93,8 +98,10 @@ def integrator_chain(name: str, order: int, T: float) -> Model:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.8 (embedded model of disturbances) and Ch 14.2.
+    Canuto et al. (2018), Sec 4.8 (embedded model of disturbances), Sec 13.2 and 14.2.
     """
+    if form not in ("exact", "accumulator"):
+        raise DesignError(f"form: expected 'exact' or 'accumulator', got {form!r}")
     if int(order) != order or order < 1:
         raise DesignError(f"order: expected an integer >= 1 for the integrator chain {name!r}, got {order}")
     if not np.isfinite(T) or T <= 0:
@@ -107,6 +114,8 @@ def integrator_chain(name: str, order: int, T: float) -> Model:
     for i in range(n):
         for j in range(i, n):
             Ad[i, j] = T ** (j - i) / factorial(j - i)
+    if form == "accumulator":
+        Ad = np.eye(n) + np.eye(n, k=1)
     rhs = ca.mtimes(ca.DM(Ad), x)
     return Model.build(f"{name}_chain", x=x, rhs=rhs, y=x[0], outputs=[name], kind="discrete", T=float(T))
 
@@ -621,6 +630,7 @@ def design_predictor(
     N_mask=None,
     Ln=None,
     Ln_mask=None,
+    An_mask=None,
 ) -> Predictor:
     """Place the prediction-error eigenvalues with a static or dynamic noise estimator.
 
@@ -647,6 +657,10 @@ def design_predictor(
         Fixed values of ``Ln`` (shape ``(nn, ny)``) where ``Ln_mask`` is false.
     Ln_mask : array_like of bool, optional
         Free entries of ``Ln`` (default all free, or none when ``Ln`` is given without a mask).
+    An_mask : array_like of bool, optional
+        Free entries of ``An`` (shape ``(nn, nn)``): placed gains added to the nominal ``An``, so the book's
+        estimator forms with their own free poles (e.g. ``xn(i+1) = (1 - beta) xn + ...`` with ``An = [[1]]``
+        and ``An_mask = [[1]]``: the placed gain is ``-beta``) are written as they are.
 
     Returns
     -------
@@ -700,23 +714,32 @@ def design_predictor(
             Lns, Lnfree = gain_symbols("Ln", (nn, ny), Ln_mask)
     else:
         Ns, Nfree, Lns, Lnfree = ca.SX(nw, 0), ca.SX(0, 1), ca.SX(0, ny), ca.SX(0, 1)
+    if An_mask is not None and not nn:
+        raise DesignError("An_mask: give the nominal An (nn, nn) of the dynamic estimator too")
+    Ans, Anfree = gain_symbols("An", (nn, nn), An_mask if An_mask is not None else np.zeros((nn, nn)))
+    Ans = Ans + ca.DM(An_)
     A, G, C = ca.DM(em.A), ca.DM(em.G), ca.DM(em.C)
     top = ca.horzcat(A - ca.mtimes([G, Ls, C]), ca.mtimes(G, Ns)) if nn else A - ca.mtimes([G, Ls, C])
-    Acl = ca.vertcat(top, ca.horzcat(-ca.mtimes(Lns, C), ca.DM(An_))) if nn else top
-    free = ca.vertcat(Lfree, Nfree, Lnfree)
+    Acl = ca.vertcat(top, ca.horzcat(-ca.mtimes(Lns, C), Ans)) if nn else top
+    free = ca.vertcat(Lfree, Nfree, Lnfree, Anfree)
     g = _as_gamma(em.T, gamma, f, mapping, nx + nn, "design_predictor")
     if free.numel() < nx + nn:
         raise DesignError(
             f"gains: the prediction loop has order {nx + nn} (nx = {nx} + {nn} estimator states) but the noise "
             f"estimator has {free.numel()} free gains ({Lfree.numel()} in L, {Nfree.numel()} in N, {Lnfree.numel()} "
-            "in Ln); add noise channels or estimator states until they are at least equal"
+            f"in Ln, {Anfree.numel()} in An); add noise channels or estimator states (or free An entries: "
+            "An_mask) until they are at least equal"
         )
     res = place(Acl, free, g, what="predictor", states=_loop_states(em, nn))
     x = res.values
     k1, k2 = Lfree.numel(), Lfree.numel() + Nfree.numel()
+    k3 = k2 + Lnfree.numel()
     L = fill(Ls, Lfree, x[:k1]) if k1 else np.zeros((nw, ny))
     Nn = (fill(Ns, Nfree, x[k1:k2]) if Nfree.numel() else np.asarray(ca.DM(Ns).full())) if nn else np.zeros((nw, 0))
-    Lnv = (fill(Lns, Lnfree, x[k2:]) if Lnfree.numel() else np.asarray(ca.DM(Lns).full())) if nn else np.zeros((0, ny))
+    Lnv = (
+        (fill(Lns, Lnfree, x[k2:k3]) if Lnfree.numel() else np.asarray(ca.DM(Lns).full())) if nn else np.zeros((0, ny))
+    )
+    An_ = fill(Ans, Anfree, x[k3:]) if Anfree.numel() else An_
     step, ne = _predictor_functions(em, L, An_, Nn, Lnv)
     return Predictor(em, L, An_, Nn.reshape(nw, nn), Lnv.reshape(nn, ny), res, step, ne)
 

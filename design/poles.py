@@ -864,7 +864,7 @@ def gain_symbols(prefix: str, shape: tuple[int, int], mask=None) -> tuple[ca.SX,
     r, c = shape
     m = np.ones(shape, bool) if mask is None else np.asarray(mask) != 0
     if m.shape != (r, c):
-        raise ShapeError(f"mask of {prefix}: expected shape {shape} (one flag per entry of {prefix}), got {m.shape}")
+        raise ShapeError(f"{prefix}_mask: expected shape {shape} (one flag per entry of {prefix}), got {m.shape}")
     Mx = ca.SX.zeros(r, c)
     free = []
     for i in range(r):

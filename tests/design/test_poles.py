@@ -236,3 +236,27 @@ def test_mask_errors_name_the_argument():
     B2[:, 2] = 0
     with pytest.raises(DesignError, match=r"not controllable.*lambda = 1"):
         place_state_feedback(A, B2, np.tile([0.05, 0.1], 3), mask)
+
+
+def test_book_forms_accumulator_chain_and_free_An():
+    """Unit-accumulator chain theta, a_0, a_1 measured at theta, noise on every state: A - G L C - I is the
+    observer companion matrix, so L = e_k(gamma) (the book's closed form) for any T. A dynamic estimator
+    xn+ = (1 - beta) xn + ln e_m feeding a_1 with its own free pole (An_mask) adds one gain and one pole."""
+    from emcraft.design.emc import embedded_model, integrator_chain
+
+    T = 0.37
+    chain = integrator_chain("theta", 3, T, form="accumulator")
+    assert np.allclose(chain.F(0, [1.0, 2.0, 3.0], [], [], []).full().ravel(), [3.0, 5.0, 3.0])
+    em = embedded_model(chain, noise=["theta_0", "theta_1", "theta_2"])
+    gam = np.array([0.02, 0.05, 0.11])
+    pr = design_predictor(em, gam)
+    assert np.allclose(pr.L.ravel(), target_coefficients(gam), rtol=1e-12, atol=0)
+    gam4 = np.array([0.02, 0.05, 0.11, 0.3])
+    pd = design_predictor(em, gam4, L_mask=[[1], [1], [0]], An=[[1.0]], N=[[0.0], [0.0], [1.0]], An_mask=[[1]])
+    assert pd.placement.eig_error_rel < 1e-10 and pd.An[0, 0] != 1.0
+    ev = np.linalg.eigvals(pd.error_matrices()[0])
+    assert np.allclose(np.sort(ev.real), np.sort(1 - gam4), atol=1e-10)
+    with pytest.raises(ShapeError, match=r"An_mask: expected shape \(1, 1\)"):
+        design_predictor(em, gam4, L_mask=[[1], [1], [0]], An=[[1.0]], N=[[0.0], [0.0], [1.0]], An_mask=[[1, 0]])
+    with pytest.raises(DesignError, match="form: expected"):
+        integrator_chain("d", 2, T, form="book")
