@@ -511,7 +511,7 @@ def embedded_model(
     em = EmbeddedModel(emm, mats["A"], mats["B"], mats["G"], mats["C"], m.nx, xd.numel(), x0, u0)
     if check:
         rep = observability(em.A, em.C)
-        if not rep.full:
+        if rep.deficient():
             raise DesignError(
                 f"embedded model {name!r} is not observable from {outs}: {rep.describe(list(emm.states))}. "
                 "Remove the unobservable disturbance states or measure more outputs"
@@ -679,7 +679,7 @@ def design_predictor(
     least-norm choice (:func:`~emcraft.design.poles.place`).
     """
     rep = observability(em.A, em.C)
-    if not rep.full:
+    if rep.deficient():
         raise DesignError(f"embedded model is not observable: {rep.describe(list(em.states))}")
     nw, ny, nx = em.nw, em.ny, em.nx
     if An is None:
@@ -1158,7 +1158,7 @@ def design_dynamic_predictor(
     Canuto et al. (2018), Sec 14.3-14.4.
     """
     rep = observability(em.A, em.C)
-    if not rep.full:
+    if rep.deficient():
         raise DesignError(f"embedded model is not observable: {rep.describe(list(em.states))}")
     st = noise_estimator_structure(em, L_mask=L_mask, structure=structure)
     g = _as_gamma(em.T, gamma, f, mapping, st.order, "design_dynamic_predictor")

@@ -952,9 +952,7 @@ def place_state_feedback(
     if a.shape != (n, n):
         raise ShapeError(f"A: expected shape ({n}, {n}) matching B {b.shape}, got {a.shape}")
     rep = controllability(a, b)
-    # the Kalman matrix of a long chain near z = 1 is numerically rank deficient although every mode is
-    # controllable: the PBH margin (relative to ||[A B]||) decides
-    if not rep.full and rep.pbh_margin <= 1e-9 * max(float(np.linalg.norm(np.hstack([a, b]), 2)), 1e-300):
+    if rep.deficient():
         raise DesignError(
             f"(A, B) is not controllable: {rep.describe(list(states) if states is not None else None)}; the {what} "
             f"cannot move the mode lambda = {rep.weakest_mode:.6g}. Add an actuator that reaches it, or leave it "

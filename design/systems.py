@@ -139,6 +139,8 @@ class RankReport:
         That smallest PBH singular value (0 for an exactly uncontrollable/unobservable mode).
     kind : str
         ``"controllability"`` or ``"observability"``.
+    scale : float
+        ``||[A, B]||_2`` (or ``||[A; C]||_2``), the scale of :attr:`pbh_margin`.
     """
 
     full: bool
@@ -151,6 +153,14 @@ class RankReport:
     weakest_mode: complex
     pbh_margin: float
     kind: str
+    scale: float = 1.0
+
+    def deficient(self, rtol: float = 1e-9) -> bool:
+        """True when a mode is really uncontrollable (unobservable): the Kalman rank is deficient AND the PBH
+        margin is below ``rtol * scale``. The Kalman matrix of a long chain near ``z = 1`` (powers of an
+        almost-identity ``A``) is numerically rank deficient although every mode is reachable: the PBH
+        test of each eigenvalue decides."""
+        return (not self.full) and self.pbh_margin <= rtol * max(self.scale, 1e-300)
 
     def describe(self, names=None) -> str:
         """One line for error messages: rank, tolerance and the weakest direction by state name."""
@@ -189,7 +199,10 @@ def _kalman_rank(A: np.ndarray, B: np.ndarray, rtol: float | None, kind: str) ->
         sm = np.linalg.svd(np.hstack([lam * np.eye(n) - A, B]), compute_uv=False).min()
         if sm < pbh:
             pbh, mode = float(sm), complex(lam)
-    return RankReport(rank == n, rank, n, float(tol), rt, s_full, np.real_if_close(weakest).real, mode, pbh, kind)
+    scale = float(np.linalg.norm(np.hstack([A, B]), 2)) if n else 1.0
+    return RankReport(
+        rank == n, rank, n, float(tol), rt, s_full, np.real_if_close(weakest).real, mode, pbh, kind, scale
+    )
 
 
 def controllability(A, B, rtol: float | None = None) -> RankReport:

@@ -260,3 +260,24 @@ def test_book_forms_accumulator_chain_and_free_An():
         design_predictor(em, gam4, L_mask=[[1], [1], [0]], An=[[1.0]], N=[[0.0], [0.0], [1.0]], An_mask=[[1, 0]])
     with pytest.raises(DesignError, match="form: expected"):
         integrator_chain("d", 2, T, form="book")
+
+
+def test_long_chain_is_controllable_although_kalman_rank_is_deficient():
+    """An order-12 integrator chain sampled at T = 0.05 s: the Kalman matrix is numerically rank deficient
+    (powers of an almost-identity A), every mode is controllable (PBH); the placement succeeds (6e-10
+    relative) where control.acker refuses the pair as "not reachable"."""
+    import scipy.linalg as sla
+
+    from emcraft.design.systems import controllability
+
+    n, T = 12, 0.05
+    J = np.eye(n, k=1)
+    E = sla.expm(np.block([[J, np.eye(n)[:, -1:]], [np.zeros((1, n + 1))]]) * T)
+    A, B = E[:n, :n], E[:n, n:]
+    rep = controllability(A, B)
+    assert not rep.full and not rep.deficient()
+    gam = spread_geometric(0.1, 1.3, n) * 2 * np.pi * T
+    K, res = place_state_feedback(A, B, gam)
+    assert res.eig_error_rel < 1e-6
+    with pytest.raises(DesignError, match="not controllable"):
+        place_state_feedback(A, np.eye(n)[:, :1], gam)  # the command reaches the head only
