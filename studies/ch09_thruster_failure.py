@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..design.allocation import AllocationProblem
+from ..sim.plots import save as save_figure
 from ..symbolic.allocation import Allocator
 from ..symbolic.thrusters import box12_layout, walsh_layout
 from .framework import StudyResult, claim, holds
@@ -204,7 +205,7 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     ax1.bar(j - 0.2, 100 * d["r_min"][1:] / d["r_min"][0], 0.4, label="inscribed (worst direction)")
     ax1.bar(j + 0.2, 100 * d["med"][1:] / d["med"][0], 0.4, label="median over directions")
     ax1.set_ylabel("feasible wrench [% of nominal]")
-    ax1.legend(loc="lower right")
+    ax1.legend()
     ax1.set_title("12-thruster box layout: one thruster failed")
     ax2.bar(j, 100 * (d["ratio"].mean(axis=1) - 1), 0.6, label="mean")
     ax2.plot(j, 100 * (d["ratio"].max(axis=1) - 1), "k_", ms=14, label="max")
@@ -212,10 +213,7 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     ax2.set_xlabel("failed thruster")
     ax2.set_xticks(j)
     ax2.legend()
-    fig.tight_layout()
-    p1 = Path(out_dir) / "thruster_failure_per_thruster.png"
-    fig.savefig(p1, dpi=110)
-    plt.close(fig)
+    p1 = save_figure(fig, Path(out_dir) / "thruster_failure_per_thruster.png")
     th, s0, s1 = d["envelope"]
     fig, ax = plt.subplots(figsize=(5, 5))
     ax.plot(s0 * np.cos(th), s0 * np.sin(th), label="nominal")
@@ -224,9 +222,6 @@ def plot(result: StudyResult, out_dir) -> list[Path]:
     ax.set_xlabel(f"force along thruster {d['worst']}'s direction [N]")
     ax.set_ylabel("torque about its torque axis / arm [N]")
     ax.set_title("feasible wrench in the failed thruster's plane")
-    ax.legend(loc="center")
-    fig.tight_layout()
-    p2 = Path(out_dir) / "thruster_failure_force_envelope.png"
-    fig.savefig(p2, dpi=110)
-    plt.close(fig)
+    ax.legend()
+    p2 = save_figure(fig, Path(out_dir) / "thruster_failure_force_envelope.png")
     return [p1, p2]
