@@ -22,7 +22,8 @@ import numpy as np
 
 from ..symbolic.arrays import check_finite
 from ..symbolic.codegen import compile_function
-from ..symbolic.errors import InputError, ModelError, NonFiniteError, SolverError
+from ..symbolic.attitude import QUAT_UNIT_TOL
+from ..symbolic.errors import InputError, ModelError, NonFiniteError, QuaternionError, SolverError
 from ..symbolic.model import Model, rk4_step
 
 
@@ -65,12 +66,13 @@ class Trajectory:
 
 
 def _signal(name: str, v, n_int: int, width: int) -> np.ndarray:
-    """Inputs per interval: None -> zeros, (width,) -> held constant, (n_int, width) -> per interval."""
+    """Inputs per interval, shape ``(n_int, width)``: None -> zeros, (width,) -> held constant (a read-only
+    broadcast view, no copy), (n_int, width) -> per interval."""
     if v is None:
-        return np.zeros((n_int, width))
+        return np.broadcast_to(np.zeros(width), (n_int, width))
     a = check_finite(name, v)
     if a.ndim == 1 and a.size == width:
-        return np.broadcast_to(a, (n_int, width)).copy()
+        return np.broadcast_to(a, (n_int, width))
     if a.shape == (n_int, width):
         return a
     if a.shape == (n_int + 1, width):
@@ -106,6 +108,12 @@ def rk4_map(model: Model, dt: float, substeps: int = 1, compiled: bool = False) 
     return _RK4_CACHE[key][0]
 
 
+#: Default tolerances per method (``rtol``, ``atol``): what the accuracy targets of the tests are met with.
+DEFAULT_TOLERANCES = {"cvodes": (1e-13, 1e-14), "scipy": (1e-12, 1e-12)}
+#: RK4 steps per streamed chunk (one compiled/VM call each): bounds the memory of long runs.
+RK4_CHUNK = 4096
+
+
 def integrate(
     model: Model,
     t,
@@ -115,12 +123,16 @@ def integrate(
     p=None,
     *,
     method: str = "cvodes",
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
+    rtol: float | None = None,
+    atol: float | None = None,
     substeps: int = 1,
     compiled: bool = False,
     scipy_method: str = "DOP853",
+    cvodes_method: str = "adams",
+    cvodes_options: dict | None = None,
     max_steps: int = 1_000_000,
+    decimate: int = 1,
+    chunk: int = RK4_CHUNK,
 ) -> Trajectory:
     """Integrate a continuous model on a time grid.
 
@@ -131,33 +143,52 @@ def integrate(
     t : array_like
         Strictly increasing grid, shape ``(n,)`` [s]. ``"rk4"`` needs a uniform grid.
     x0 : array_like
-        Initial state, shape ``(nx,)``.
+        Initial state, shape ``(nx,)``. Quaternion states (groups named ``*_0.._3``) must have unit norm
+        within ``1e-6`` (:class:`~emcraft.symbolic.errors.QuaternionError` otherwise).
     u, w : array_like, optional
         Held inputs: shape ``(nu,)`` (constant) or ``(n - 1, nu)`` (one row per interval); zeros if omitted.
     p : mapping or array_like, optional
-        Parameters (defaults if omitted), SI units.
+        Parameters (defaults if omitted), SI units; checked as the model's builder checks them
+        (:meth:`Model.p`).
     method : {"cvodes", "rk4", "scipy"}
-    rtol, atol : float
-        Tolerances of ``"cvodes"`` and ``"scipy"``.
+        ``"cvodes"``: SUNDIALS CVODES over the whole grid in one call (output at the grid points, inputs
+        piecewise constant); ``"rk4"``: fixed step, streamed in chunks of ``chunk`` steps;
+        ``"scipy"``: :func:`scipy.integrate.solve_ivp`.
+    rtol, atol : float, optional
+        Tolerances of ``"cvodes"`` and ``"scipy"``; defaults :data:`DEFAULT_TOLERANCES` (cvodes Adams
+        at rtol 1e-13 meets the tested targets: <= 1 cm after one day of a LEO orbit, <= 1e-10 rad after
+        600 s of a rigid body with wheels, against DOP853 at rtol 1e-13).
     substeps : int
         RK4 steps per grid interval.
     compiled : bool
-        ``"rk4"`` only: run the step compiled to C.
+        ``"rk4"`` only: run the chunk compiled to C.
     scipy_method : str
         ``solve_ivp`` method (``"DOP853"``, ``"Radau"``, ...).
+    cvodes_method : {"adams", "bdf"}
+        Linear multistep method of CVODES: Adams-Moulton for non-stiff models (orbits, attitude), BDF for
+        stiff ones (fast sensor or actuator poles next to slow dynamics).
+    cvodes_options : dict, optional
+        Further CasADi ``cvodes`` options (``max_order``, ``nonlinear_solver_iteration``, ...), passed
+        through.
     max_steps : int
-        Step budget of ``"cvodes"`` per interval.
+        Step budget of ``"cvodes"`` per output interval.
+    decimate : int
+        Keep every ``decimate``-th grid point (and the last one) in the result; long runs store only
+        those.
+    chunk : int
+        ``"rk4"``: steps per streamed call (memory is ``O(chunk + n / decimate)``).
 
     Returns
     -------
     Trajectory
+        On ``t[::decimate]`` (plus the last grid point).
 
     Raises
     ------
     ModelError
-        Discrete model.
+        Discrete model; parameter overrides outside their physical domain.
     InputError
-        Bad grid, wrong shapes, non-finite values.
+        Bad grid, wrong shapes, non-finite values, non-unit quaternion in ``x0``.
     SolverError
         The integrator failed (its status is in the message); the result went non-finite.
     """
@@ -168,32 +199,115 @@ def integrate(
     x0 = check_finite("x0", x0).reshape(-1)
     if x0.size != model.nx:
         raise InputError(f"x0: {model.name} has {model.nx} states {list(model.states)}, got {x0.size} values")
+    check_state_quaternions("x0", x0, model.states)
+    dec = _positive_int("decimate", decimate)
     U = _signal("u", u, n_int, model.nu)
     W = _signal("w", w, n_int, model.nw)
     pv = model.p(p)
+    idx = np.unique(np.r_[np.arange(0, n_int + 1, dec), n_int])
+    if method in DEFAULT_TOLERANCES:
+        rt, at = DEFAULT_TOLERANCES[method]
+        rt = rt if rtol is None else _positive_float("rtol", rtol)
+        at = at if atol is None else _positive_float("atol", atol)
     if method == "cvodes":
-        X = _cvodes(model, tg, x0, U, W, pv, rtol, atol, max_steps)
+        X = _cvodes(model, tg, x0, U, W, pv, rt, at, max_steps, cvodes_method, cvodes_options)[idx]
     elif method == "rk4":
         dts = np.diff(tg)
         if np.max(np.abs(dts - dts[0])) > 1e-9 * max(1.0, abs(dts[0])):
             raise InputError("t: method='rk4' needs a uniform grid; use np.linspace or method='cvodes'")
-        step = rk4_map(model, float(dts[0]), substeps, compiled=False)
-        roll = roll_function(step, n_int, compiled)
-        tcol = tg[:-1].reshape(1, -1)
-        # casadi.DM inputs: numpy arrays would be converted element by element on every call
-        P = np.tile(pv.reshape(-1, 1), (1, n_int)) if model.n_p else np.zeros((0, n_int))
-        Xs = roll(ca.DM(tcol), ca.DM(x0), ca.DM(U.T), ca.DM(W.T), ca.DM(P))
-        X = np.vstack([x0, np.asarray(Xs).T])
+        X = _rk4_stream(model, tg, x0, U, W, pv, float(dts[0]), substeps, compiled, idx, _positive_int("chunk", chunk))
     elif method == "scipy":
-        X = _scipy(model, tg, x0, U, W, pv, rtol, atol, scipy_method)
+        X = _scipy(model, tg, x0, U, W, pv, rt, at, scipy_method)[idx]
     else:
         raise InputError(f"method: expected 'cvodes', 'rk4' or 'scipy', got {method!r}")
+    ts = tg[idx]
     if not np.all(np.isfinite(X)):
         k = int(np.argmax(~np.all(np.isfinite(X), axis=1)))
         raise NonFiniteError(
-            f"integrate: the state of {model.name} went non-finite at t = {tg[k]:g} s ({method}); check x0, inputs and step size"
+            f"integrate: the state of {model.name} went non-finite at t = {ts[k]:g} s ({method}); check x0, inputs and step size"
         )
-    return Trajectory(tg, X, _outputs(model, tg, X, U, W, pv), model.states, model.outputs, method)
+    ui = np.minimum(idx, n_int - 1)
+    return Trajectory(ts, X, _outputs(model, ts, X, U[ui], W[ui], pv), model.states, model.outputs, method)
+
+
+def _positive_int(name: str, v) -> int:
+    if isinstance(v, bool) or not isinstance(v, int | np.integer) or int(v) < 1:
+        raise InputError(f"{name}: expected a positive integer, got {v!r}")
+    return int(v)
+
+
+def _positive_float(name: str, v) -> float:
+    f = float(check_finite(name, v))
+    if f <= 0:
+        raise InputError(f"{name}: expected a positive tolerance, got {v!r}")
+    return f
+
+
+def check_state_quaternions(name: str, x, states, tol: float = QUAT_UNIT_TOL) -> None:
+    """Refuse a state whose quaternion groups (states named ``<q>_0 .. <q>_3``) are not unit.
+
+    Parameters
+    ----------
+    name : str
+        Argument name for the message.
+    x : numpy.ndarray
+        State, shape ``(nx,)``.
+    states : sequence of str
+        State names.
+    tol : float
+        Allowed ``| |q| - 1 |``.
+
+    Raises
+    ------
+    QuaternionError
+    """
+    for k, s in enumerate(states):
+        if s.endswith("_0") and k + 3 < len(states) and all(states[k + j] == f"{s[:-2]}_{j}" for j in (1, 2, 3)):
+            nq = float(np.linalg.norm(x[k : k + 4]))
+            if abs(nq - 1.0) > tol:
+                raise QuaternionError(
+                    f"{name}: the quaternion {s[:-2]} has norm {nq:.6g}, expected 1 within {tol:g}; normalize it"
+                )
+
+
+def _rk4_stream(model, tg, x0, U, W, pv, dt, substeps, compiled, idx, chunk):
+    """RK4 in chunks of ``chunk`` steps (one roll Function, the last chunk padded): only the states at
+    ``idx`` are kept."""
+    n_int = tg.size - 1
+    C = min(chunk, n_int)
+    step = rk4_map(model, dt, substeps, compiled=False)
+    roll = roll_function(step, C, compiled)
+    Pc = ca.DM(np.tile(pv.reshape(-1, 1), (1, C))) if model.n_p else ca.DM(0, C)
+    const = {}  # held-constant inputs (broadcast views): one DM for every chunk
+    for nm, S in (("u", U), ("w", W)):
+        if S.shape[1] == 0 or S.strides[0] == 0:
+            const[nm] = ca.DM(np.tile(S[:1].T, (1, C)) if S.shape[0] else np.zeros((S.shape[1], C)))
+
+    def block(nm, S, k0, n):
+        if nm in const:
+            return const[nm]
+        b = np.zeros((S.shape[1], C))
+        b[:, :n] = S[k0 : k0 + n].T
+        # casadi.DM inputs: numpy arrays would be converted element by element on every call
+        return ca.DM(b)
+
+    X = np.empty((idx.size, model.nx))
+    X[0] = x0
+    keep = 1  # next slot of X
+    xk = ca.DM(x0)
+    for k0 in range(0, n_int, C):
+        n = min(C, n_int - k0)
+        tt = np.zeros((1, C))
+        tt[0, :n] = tg[k0 : k0 + n]
+        Xc = roll(ca.DM(tt), xk, block("u", U, k0, n), block("w", W, k0, n), Pc)
+        # grid indices k0 + 1 .. k0 + n are columns 0 .. n - 1
+        hi = np.searchsorted(idx, k0 + n, side="right")
+        sel = idx[keep:hi] - (k0 + 1)
+        if sel.size:
+            X[keep:hi] = np.asarray(Xc[:, sel.tolist()]).T
+            keep = hi
+        xk = Xc[:, n - 1]
+    return X
 
 
 _ROLL_CACHE: dict = {}
@@ -283,36 +397,71 @@ def simulate_discrete(
     return Trajectory(tg, X, _outputs(model, tg, X, U, W, pv), model.states, model.outputs, "discrete")
 
 
-def _outputs(model: Model, tg, X, U, W, pv) -> np.ndarray:
-    Ue = np.vstack([U, U[-1:]]) if U.shape[0] else U
-    We = np.vstack([W, W[-1:]]) if W.shape[0] else W
-    hmap = model.output.map(tg.size)
-    P = np.tile(pv.reshape(-1, 1), (1, tg.size))
-    Y = hmap(ca.DM(tg.reshape(1, -1)), ca.DM(X.T), ca.DM(Ue.T), ca.DM(We.T), ca.DM(P))
-    return np.asarray(Y).T.reshape(tg.size, model.ny)
+def _outputs(model: Model, ts, X, Us, Ws, pv) -> np.ndarray:
+    """Outputs at the kept samples, with the inputs of the interval starting there (``Us, Ws`` per sample)."""
+    hmap = model.output.map(ts.size)
+    P = np.tile(pv.reshape(-1, 1), (1, ts.size))
+    Y = hmap(ca.DM(ts.reshape(1, -1)), ca.DM(X.T), ca.DM(np.asarray(Us).T), ca.DM(np.asarray(Ws).T), ca.DM(P))
+    return np.asarray(Y).T.reshape(ts.size, model.ny)
 
 
-def _cvodes(model, tg, x0, U, W, pv, rtol, atol, max_steps):
-    """CVODES interval by interval (inputs held), rolled with mapaccum: one call over the grid.
+_CVODES_CACHE: dict = {}
+#: Above this many input changes, cvodes restarts at every grid interval on a normalised time (one
+#: integrator for all intervals) instead of building one integrator per constant-input segment.
+CVODES_MAX_SEGMENTS = 64
 
-    Time is normalised on each interval, ``t = t_k + dt_k tau`` with ``tau`` in [0, 1], so one integrator
-    serves any grid and restarts exactly at the input discontinuities.
-    """
-    s = model.symbolic()
-    tau, t0, dt = ca.SX.sym("tau"), ca.SX.sym("t_k"), ca.SX.sym("dt_k")
-    rhs = ca.substitute(s["rhs"], s["t"], t0 + dt * tau) * dt
-    par = ca.vertcat(s["u"], s["w"], s["p"], t0, dt)
-    dae = {"x": s["x"], "t": tau, "p": par, "ode": rhs}
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_steps}
+
+def _cvodes_integrator(model, t0, tout, opts, normalised=False):
+    key = (id(model.dynamics), float(t0), hash(np.asarray(tout).tobytes()), len(tout), normalised, repr(sorted(opts.items())))
+    if key not in _CVODES_CACHE:
+        s = model.symbolic()
+        par = ca.vertcat(s["u"], s["w"], s["p"])
+        if normalised:  # t = t_k + dt_k tau, tau in [0, 1]: one integrator serves every interval
+            tau, tk, dtk = ca.SX.sym("tau"), ca.SX.sym("t_k"), ca.SX.sym("dt_k")
+            ode = ca.substitute(s["rhs"], s["t"], tk + dtk * tau) * dtk
+            dae = {"x": s["x"], "t": tau, "p": ca.vertcat(par, tk, dtk), "ode": ode}
+        else:
+            dae = {"x": s["x"], "t": s["t"], "p": par, "ode": s["rhs"]}
+        try:
+            I = ca.integrator(f"{model.name}_cvodes", "cvodes", dae, float(t0), [float(v) for v in tout], opts)
+        except RuntimeError as exc:
+            raise InputError(f"cvodes_options: CasADi refused the options {opts}: {str(exc)[-300:]}") from None
+        if len(_CVODES_CACHE) > 256:
+            _CVODES_CACHE.clear()
+        _CVODES_CACHE[key] = (I, model.dynamics)
+    return _CVODES_CACHE[key][0]
+
+
+def _cvodes(model, tg, x0, U, W, pv, rtol, atol, max_steps, lmm, extra):
+    """CVODES with output at the grid points. The solver runs through each segment of constant inputs in
+    one call (keeping its step size and order between grid points) and restarts only where ``u`` or ``w``
+    change, as a discontinuity requires."""
+    if lmm not in ("adams", "bdf"):
+        raise InputError(f"cvodes_method: expected 'adams' (non-stiff) or 'bdf' (stiff), got {lmm!r}")
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_steps), "linear_multistep_method": lmm}
+    opts.update(extra or {})
     n = tg.size - 1
-    P = np.vstack([U.T, W.T, np.tile(pv.reshape(-1, 1), (1, n)), tg[:-1].reshape(1, -1), np.diff(tg).reshape(1, -1)])
+    UW = np.hstack([U, W])
+    change = np.nonzero(np.any(UW[1:] != UW[:-1], axis=1))[0] + 1 if n > 1 else np.zeros(0, int)
+    starts = np.r_[0, change].astype(int)
+    ends = np.r_[change, n].astype(int)
+    X = [x0.reshape(1, -1)]
     try:
-        I = ca.integrator(f"{model.name}_cvodes", "cvodes", dae, 0.0, 1.0, opts)
-        roll = I.mapaccum("cvodes_roll", n, ["x0"], ["xf"])
-        res = roll(x0=x0, p=P)
+        if starts.size > CVODES_MAX_SEGMENTS:
+            I = _cvodes_integrator(model, 0.0, [1.0], opts, normalised=True)
+            P = np.vstack([UW.T, np.tile(pv.reshape(-1, 1), (1, n)), tg[:-1].reshape(1, -1), np.diff(tg).reshape(1, -1)])
+            roll = I.mapaccum("cvodes_roll", n, ["x0"], ["xf"])
+            X.append(np.asarray(roll(x0=ca.DM(x0), p=ca.DM(P))["xf"]).T)
+        else:
+            xk = ca.DM(x0)
+            for k0, k1 in zip(starts, ends):
+                I = _cvodes_integrator(model, tg[k0], tg[k0 + 1 : k1 + 1], opts)
+                xf = I(x0=xk, p=ca.DM(np.r_[UW[k0], pv]))["xf"]
+                X.append(np.asarray(xf).T)
+                xk = xf[:, -1]
     except RuntimeError as exc:
         raise SolverError(f"cvodes failed on {model.name}: {str(exc)[-500:]}", status="cvodes") from None
-    return np.vstack([x0, np.asarray(res["xf"]).T])
+    return np.vstack(X)
 
 
 def _scipy(model, tg, x0, U, W, pv, rtol, atol, scipy_method):
@@ -347,4 +496,4 @@ def _scipy(model, tg, x0, U, W, pv, rtol, atol, scipy_method):
     return np.vstack(X)
 
 
-__all__ = ["Trajectory", "integrate", "rk4_map", "roll_function", "simulate_discrete"]
+__all__ = ["DEFAULT_TOLERANCES", "Trajectory", "check_state_quaternions", "integrate", "rk4_map", "roll_function", "simulate_discrete"]

@@ -39,6 +39,39 @@ QUAT_UNIT_TOL = 1e-6
 """Tolerance on ``| |q| - 1 |`` accepted by the numeric entry points (unitless)."""
 
 
+def _guard(check):
+    """Run ``check(*args, **kwargs)`` on numeric (non-CasADi) calls before the wrapped function."""
+
+    def deco(f):
+        @functools.wraps(f)
+        def wrapper(*args, **kwargs):
+            if not any(is_casadi(a) for a in args):
+                check(*args, **kwargs)
+            return f(*args, **kwargs)
+
+        return wrapper
+
+    return deco
+
+
+def _unit_quat(name: str, q) -> None:
+    check_finite(name, q)
+    check_unit_quaternion(name, q)
+
+
+def _nonzero(name: str, v, what: str = "vector") -> None:
+    b, _ = as_batch(name, v, (3,))
+    n = np.linalg.norm(b, axis=1)
+    if np.any(n < 1e-12):
+        k = int(np.argmin(n))
+        raise InputError(
+            f"{name}: expected a non-zero {what}, got |{name}| = {n[k]:.3g} at batch index {k}; a zero "
+            f"{what} defines no direction"
+        )
+
+
+
+
 @dual((3,), out=(3, 3))
 def skew(v):
     """Cross-product matrix: ``skew(a) @ b = a x b``.
@@ -116,6 +149,7 @@ def quat_compose(q_CB, q_BN):
     return quat_mul(q_BN, q_CB)
 
 
+@_guard(lambda q_BN: _unit_quat("q_BN", q_BN))
 @dual((4,), out=(3, 3))
 def dcm_from_quat(q_BN):
     """Passive direction cosine matrix ``dcm_BN`` (``v_B = dcm_BN @ v_N``) of a unit quaternion.
@@ -125,7 +159,8 @@ def dcm_from_quat(q_BN):
     Parameters
     ----------
     q_BN : array_like or casadi
-        Shape ``(4,)`` or ``(n, 4)``, scalar first, unit norm (not renormalised here).
+        Shape ``(4,)`` or ``(n, 4)``, scalar first, unit norm: numeric input is checked to
+        :data:`QUAT_UNIT_TOL` (:class:`QuaternionError`), never renormalised; CasADi input is not checked.
 
     Returns
     -------
@@ -139,13 +174,14 @@ def dcm_from_quat(q_BN):
     )
 
 
+@_guard(lambda q_BN, v_N: _unit_quat("q_BN", q_BN))
 @dual((4,), (3,), out=(3,))
 def quat_rotate(q_BN, v_N):
     """Components in B of a vector given in N: ``v_B = dcm_from_quat(q_BN) @ v_N``.
 
     Parameters
     ----------
-    q_BN : shape ``(4,)`` or ``(n, 4)``
+    q_BN : shape ``(4,)`` or ``(n, 4)``, unit (numeric input checked to :data:`QUAT_UNIT_TOL`)
     v_N : shape ``(3,)`` or ``(n, 3)``
 
     Returns
@@ -250,37 +286,6 @@ _SERIES = 1e-8  # squared angles below this use the Taylor series (error below 1
 # ----------------------------------------------------------------------------------------------------
 # numeric guards: the CasADi path is never checked (symbols have no value); numpy inputs are
 # ----------------------------------------------------------------------------------------------------
-
-
-def _guard(check):
-    """Run ``check(*args, **kwargs)`` on numeric (non-CasADi) calls before the wrapped function."""
-
-    def deco(f):
-        @functools.wraps(f)
-        def wrapper(*args, **kwargs):
-            if not any(is_casadi(a) for a in args):
-                check(*args, **kwargs)
-            return f(*args, **kwargs)
-
-        return wrapper
-
-    return deco
-
-
-def _unit_quat(name: str, q) -> None:
-    check_finite(name, q)
-    check_unit_quaternion(name, q)
-
-
-def _nonzero(name: str, v, what: str = "vector") -> None:
-    b, _ = as_batch(name, v, (3,))
-    n = np.linalg.norm(b, axis=1)
-    if np.any(n < 1e-12):
-        k = int(np.argmin(n))
-        raise InputError(
-            f"{name}: expected a non-zero {what}, got |{name}| = {n[k]:.3g} at batch index {k}; a zero "
-            f"{what} defines no direction"
-        )
 
 
 def _safe_norm(v):
@@ -492,6 +497,14 @@ def check_orthogonal(name: str, M, tol: float = ORTHO_TOL, proper: bool = True) 
 # ----------------------------------------------------------------------------------------------------
 
 
+def _nonzero_quat(q) -> None:
+    b, _ = as_batch("q", check_finite("q", q), (4,))
+    n = np.linalg.norm(b, axis=1)
+    if np.any(n < 1e-12):
+        raise QuaternionError(f"q: zero quaternion (|q| = {n.min():.3g}) has no inverse; it represents no attitude")
+
+
+@_guard(_nonzero_quat)
 @dual((4,), out=(4,))
 def quat_inv(q):
     """Inverse ``conj(q) / |q|^2`` of a (not necessarily unit) quaternion.
