@@ -2,15 +2,20 @@
 
 One signature, three implementations (docs/DESIGN.md test kind 5):
 
-- ``"cvodes"``: CasADi's SUNDIALS CVODES (BDF/Adams with error control) over the whole grid in one call:
-  the reference accuracy;
+- ``"cvodes"``: CasADi's SUNDIALS CVODES with error control, Adams-Moulton by default (BDF on request
+  for stiff models), run through each segment of constant inputs in one call with output at the grid
+  points; restarted only where the inputs jump;
 - ``"rk4"``: fixed-step classical RK4 (``substeps`` per grid interval) rolled with ``mapaccum`` in the
-  CasADi VM, or compiled to C with gcc (``compiled=True``): the fast path;
+  CasADi VM, or compiled to C with gcc (``compiled=True``), streamed in chunks with optional decimated
+  storage (long runs keep memory bounded): the fast path;
 - ``"scipy"``: :func:`scipy.integrate.solve_ivp` (DOP853 by default) with the CasADi right-hand side and
   its exact Jacobian: the cross-check.
 
 Inputs ``u`` and ``w`` are held constant over each grid interval (zero-order hold), as a digital command
-is. Reference: Canuto et al. (2018), Ch 13.2; Hairer, Norsett, Wanner, *Solving ODEs I* (RK4, DOP853).
+is. The tests hold the defaults to 1 cm after one day of a LEO orbit and 1e-10 rad after 600 s of a rigid
+body with wheels against DOP853 at rtol 1e-13; measured accuracies and timings of every method are in
+the ``bench-orbit`` summary. Reference: Canuto et al. (2018), Sec 13.2; Hairer, Norsett, Wanner, *Solving
+ODEs I* (RK4, DOP853); Hindmarsh et al. (2005), SUNDIALS (CVODES).
 """
 
 from __future__ import annotations
@@ -21,8 +26,8 @@ import casadi as ca
 import numpy as np
 
 from ..symbolic.arrays import check_finite
-from ..symbolic.codegen import compile_function
 from ..symbolic.attitude import QUAT_UNIT_TOL
+from ..symbolic.codegen import compile_function
 from ..symbolic.errors import InputError, ModelError, NonFiniteError, QuaternionError, SolverError
 from ..symbolic.model import Model, rk4_step
 
@@ -109,7 +114,7 @@ def rk4_map(model: Model, dt: float, substeps: int = 1, compiled: bool = False) 
 
 
 #: Default tolerances per method (``rtol``, ``atol``): what the accuracy targets of the tests are met with.
-DEFAULT_TOLERANCES = {"cvodes": (1e-13, 1e-14), "scipy": (1e-12, 1e-12)}
+DEFAULT_TOLERANCES = {"cvodes": (1e-14, 1e-14), "scipy": (1e-12, 1e-12)}
 #: RK4 steps per streamed chunk (one compiled/VM call each): bounds the memory of long runs.
 RK4_CHUNK = 4096
 
@@ -156,7 +161,7 @@ def integrate(
         ``"scipy"``: :func:`scipy.integrate.solve_ivp`.
     rtol, atol : float, optional
         Tolerances of ``"cvodes"`` and ``"scipy"``; defaults :data:`DEFAULT_TOLERANCES` (cvodes Adams
-        at rtol 1e-13 meets the tested targets: <= 1 cm after one day of a LEO orbit, <= 1e-10 rad after
+        at rtol 1e-14 meets the tested targets: <= 1 cm after one day of a LEO orbit, <= 1e-10 rad after
         600 s of a rigid body with wheels, against DOP853 at rtol 1e-13).
     substeps : int
         RK4 steps per grid interval.
@@ -412,7 +417,14 @@ CVODES_MAX_SEGMENTS = 64
 
 
 def _cvodes_integrator(model, t0, tout, opts, normalised=False):
-    key = (id(model.dynamics), float(t0), hash(np.asarray(tout).tobytes()), len(tout), normalised, repr(sorted(opts.items())))
+    key = (
+        id(model.dynamics),
+        float(t0),
+        hash(np.asarray(tout).tobytes()),
+        len(tout),
+        normalised,
+        repr(sorted(opts.items())),
+    )
     if key not in _CVODES_CACHE:
         s = model.symbolic()
         par = ca.vertcat(s["u"], s["w"], s["p"])
@@ -449,7 +461,9 @@ def _cvodes(model, tg, x0, U, W, pv, rtol, atol, max_steps, lmm, extra):
     try:
         if starts.size > CVODES_MAX_SEGMENTS:
             I = _cvodes_integrator(model, 0.0, [1.0], opts, normalised=True)
-            P = np.vstack([UW.T, np.tile(pv.reshape(-1, 1), (1, n)), tg[:-1].reshape(1, -1), np.diff(tg).reshape(1, -1)])
+            P = np.vstack(
+                [UW.T, np.tile(pv.reshape(-1, 1), (1, n)), tg[:-1].reshape(1, -1), np.diff(tg).reshape(1, -1)]
+            )
             roll = I.mapaccum("cvodes_roll", n, ["x0"], ["xf"])
             X.append(np.asarray(roll(x0=ca.DM(x0), p=ca.DM(P))["xf"]).T)
         else:
@@ -496,4 +510,12 @@ def _scipy(model, tg, x0, U, W, pv, rtol, atol, scipy_method):
     return np.vstack(X)
 
 
-__all__ = ["DEFAULT_TOLERANCES", "Trajectory", "check_state_quaternions", "integrate", "rk4_map", "roll_function", "simulate_discrete"]
+__all__ = [
+    "DEFAULT_TOLERANCES",
+    "Trajectory",
+    "check_state_quaternions",
+    "integrate",
+    "rk4_map",
+    "roll_function",
+    "simulate_discrete",
+]

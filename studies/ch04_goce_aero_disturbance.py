@@ -251,7 +251,12 @@ def check(result: StudyResult) -> list:
     """Claims of the module docstring."""
     return [
         claim(
-            "mean drag (a few mN)", result["drag_mean_mN"], ">=", 1.0, "mN", "docs/REFERENCE.md: drag at 255 km is a few mN"
+            "mean drag (a few mN)",
+            result["drag_mean_mN"],
+            ">=",
+            1.0,
+            "mN",
+            "docs/REFERENCE.md: drag at 255 km is a few mN",
         ),
         claim("mean drag upper bound", result["drag_mean_mN"], "<=", 10.0, "mN"),
         claim("fit RMS error 0.1-100 mHz", result["fit_rms_db"], "<=", 1.5, "dB", "stated tolerance"),

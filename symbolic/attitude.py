@@ -59,6 +59,12 @@ def _unit_quat(name: str, q) -> None:
     check_unit_quaternion(name, q)
 
 
+def _unit_quat_shaped(name: str, q) -> None:
+    """As :func:`_unit_quat`, but a wrong shape raises :class:`ShapeError` (before the norm check)."""
+    as_batch(name, check_finite(name, q), (4,))
+    check_unit_quaternion(name, q)
+
+
 def _nonzero(name: str, v, what: str = "vector") -> None:
     b, _ = as_batch(name, v, (3,))
     n = np.linalg.norm(b, axis=1)
@@ -68,8 +74,6 @@ def _nonzero(name: str, v, what: str = "vector") -> None:
             f"{name}: expected a non-zero {what}, got |{name}| = {n[k]:.3g} at batch index {k}; a zero "
             f"{what} defines no direction"
         )
-
-
 
 
 @dual((3,), out=(3, 3))
@@ -149,7 +153,7 @@ def quat_compose(q_CB, q_BN):
     return quat_mul(q_BN, q_CB)
 
 
-@_guard(lambda q_BN: _unit_quat("q_BN", q_BN))
+@_guard(lambda q_BN: _unit_quat_shaped("q_BN", q_BN))
 @dual((4,), out=(3, 3))
 def dcm_from_quat(q_BN):
     """Passive direction cosine matrix ``dcm_BN`` (``v_B = dcm_BN @ v_N``) of a unit quaternion.
@@ -174,7 +178,7 @@ def dcm_from_quat(q_BN):
     )
 
 
-@_guard(lambda q_BN, v_N: _unit_quat("q_BN", q_BN))
+@_guard(lambda q_BN, v_N: _unit_quat_shaped("q_BN", q_BN))
 @dual((4,), (3,), out=(3,))
 def quat_rotate(q_BN, v_N):
     """Components in B of a vector given in N: ``v_B = dcm_from_quat(q_BN) @ v_N``.
@@ -606,7 +610,7 @@ def quat_from_axis_angle(axis, angle):
     return ca.vertcat(ca.cos(angle / 2), ca.sin(angle / 2) * axis / n)
 
 
-@_guard(lambda q_BN: _unit_quat("q_BN", q_BN))
+@_guard(lambda q_BN: _unit_quat_shaped("q_BN", q_BN))
 @dual((4,), out=[(3,), ()])
 def axis_angle_from_quat(q_BN):
     """Euler axis and angle ``(e, a)`` with ``a`` in ``[0, pi]`` (the shortest of ``q`` and ``-q``).
@@ -693,7 +697,7 @@ def _rotvec(q):
     return f * e
 
 
-@_guard(lambda q_BN: _unit_quat("q_BN", q_BN))
+@_guard(lambda q_BN: _unit_quat_shaped("q_BN", q_BN))
 @dual((4,), out=(3,))
 def rotvec_from_quat(q_BN):
     """Rotation vector ``phi = a e`` with ``|phi| <= pi`` (shortest of ``q`` and ``-q``), small-angle safe.

@@ -5,13 +5,20 @@ Signal names (they survive into generated C and plots):
 
 - ``q_BN_0..3``: attitude of the body B relative to the inertial frame N, scalar first;
 - ``omega_BN_B_x/y/z``: angular rate of B relative to N in body components [rad/s];
-- ``h_w_1..n``: wheel angular momentum about each wheel's spin axis [N m s] (relative momentum
-  ``I_w Omega_w`` of the rotor with respect to the body);
+- ``h_w_1..n``: **absolute** axial angular momentum of each wheel rotor [N m s],
+  ``h_w_k = J_s_k (Omega_k + a_k . omega_BN_B)``, with ``Omega_k`` the rotor speed relative to the body,
+  ``J_s_k`` its axial inertia and ``a_k`` its spin axis; ``dh_w_k/dt = tau_w_k`` holds exactly for a
+  symmetric rotor. The wheel speed relative to the body is the output ``Omega_w_k`` of models built with
+  the wheel inertias (:func:`rigid_body_with_wheels`);
 - inputs ``tau_B_x/y/z`` (external control torque: thrusters, magnetic torquers [N m]) and
   ``tau_w_1..n`` (wheel motor torques on the rotors [N m]); disturbance ``tau_d_B_x/y/z`` [N m];
 - parameters ``J_B_xx, J_B_yy, J_B_zz, J_B_xy, J_B_xz, J_B_yz`` [kg m^2]: the inertia matrix
-  ``[[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]`` of the whole spacecraft (wheels included), so a Monte
-  Carlo can vary it.
+  ``[[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]`` about the centre of mass **without the rotors' axial
+  inertia**, ``J_B = J_total - sum_k J_s_k a_k a_k^T`` (rotor masses and transverse inertias included);
+  without wheels it is the whole spacecraft's inertia. With these two definitions the equations below are
+  exact (no small-wheel approximation). Build from the whole spacecraft's inertia and the wheel inertias
+  with :func:`rigid_body_with_wheels`. Parameter overrides are checked as the builder checks its
+  arguments (:meth:`~emcraft.symbolic.model.Model.p`).
 
 Orbital frame O (for the circular-orbit model): ``o1`` along-track (velocity direction), ``o3`` nadir
 (towards the Earth's centre), ``o2 = o3 x o1`` opposite to the orbital angular momentum. With this
@@ -27,7 +34,7 @@ import numpy as np
 from .arrays import check_finite
 from .attitude import dcm_from_quat, quat_kinematics_matrix
 from .errors import InertiaError, ModelError
-from .model import Model, symbols
+from .model import Model, names_of, symbols
 from .wheels import pyramid_axes
 
 INERTIA_PARAMS = ("J_B_xx", "J_B_yy", "J_B_zz", "J_B_xy", "J_B_xz", "J_B_yz")
@@ -118,9 +125,11 @@ def euler_equations(omega_BN_B, J_B, tau_B, h_w_B=None, tau_w_B=None):
     Parameters
     ----------
     omega_BN_B : shape ``(3,)`` [rad/s]
-    J_B : shape ``(3, 3)`` [kg m^2], whole spacecraft
+    J_B : shape ``(3, 3)`` [kg m^2], the whole spacecraft's inertia minus the rotors' axial inertia
+        (``J_total - sum J_s a a^T``; the whole inertia when there are no wheels)
     tau_B : shape ``(3,)`` [N m], external torque (control + disturbance)
-    h_w_B : shape ``(3,)`` [N m s], wheel momentum relative to the body, body axes (optional)
+    h_w_B : shape ``(3,)`` [N m s], the rotors' absolute axial momenta ``sum a_k J_s_k (Omega_k + a_k . w)``
+        in body axes (optional)
     tau_w_B : shape ``(3,)`` [N m], total motor torque applied TO the wheels, body axes (the body feels
         ``-tau_w_B``) (optional)
 
@@ -135,6 +144,17 @@ def euler_equations(omega_BN_B, J_B, tau_B, h_w_B=None, tau_w_B=None):
     if tau_w_B is not None:
         rhs = rhs - tau_w_B
     return ca.solve(J_B, rhs) if isinstance(J_B, ca.SX | ca.MX) else ca.mtimes(ca.inv(ca.DM(J_B)), rhs)
+
+
+def _wheel_inertias(n: int, wheel_inertia) -> np.ndarray:
+    Js = check_finite("wheel_inertia", wheel_inertia).reshape(-1)
+    if Js.size == 1:
+        Js = np.full(n, float(Js[0]))
+    if Js.shape != (n,):
+        raise ModelError(f"wheel_inertia: expected a scalar or ({n},) axial inertias [kg m^2], got {Js.shape}")
+    if np.any(Js <= 0):
+        raise ModelError(f"wheel_inertia: axial rotor inertias must be > 0 [kg m^2], got {Js}")
+    return Js
 
 
 def _wheel_axes(n_wheels: int, wheel_axes) -> np.ndarray:
@@ -164,6 +184,7 @@ def rigid_body_model(
     *,
     n_wheels: int = 0,
     wheel_axes=None,
+    wheel_inertia=None,
     name: str = "rigid_body",
 ) -> Model:
     """Inertial attitude dynamics of a rigid spacecraft with optional reaction wheels.
@@ -171,52 +192,136 @@ def rigid_body_model(
     Parameters
     ----------
     J_B : array_like, optional
-        Default inertia [kg m^2] (validated); default ``diag(100, 200, 300)``.
+        Default inertia [kg m^2] (validated) **without the rotors' axial inertia** (module docstring);
+        default ``diag(100, 200, 300)``. To start from the whole spacecraft's inertia use
+        :func:`rigid_body_with_wheels`.
     n_wheels : int
-        Number of reaction wheels (momentum states ``h_w_k``, motor torque inputs ``tau_w_k``).
+        Number of reaction wheels (absolute axial momentum states ``h_w_k``, motor torque inputs
+        ``tau_w_k``).
     wheel_axes : array_like, optional
         Shape ``(3, n_wheels)``: unit spin axes in body axes; default identity (3 wheels) or the
         standard 4-wheel pyramid (axes at 54.74 deg from z).
+    wheel_inertia : float or array_like, optional
+        Axial rotor inertias ``J_s_k`` [kg m^2] (scalar or ``(n_wheels,)``): adds the parameters
+        ``J_s_1..n`` and the outputs ``Omega_w_1..n`` (wheel speed relative to the body [rad/s]).
     name : str
 
     Returns
     -------
     Model
         States ``q_BN_0..3, omega_BN_B_x..z, h_w_1..n``; inputs ``tau_B_x..z, tau_w_1..n``; disturbances
-        ``tau_d_B_x..z``; parameters the six inertia entries. Outputs = states.
+        ``tau_d_B_x..z``; parameters the six inertia entries (and ``J_s_k``). Outputs: the states (and
+        ``Omega_w_k = h_w_k / J_s_k - a_k . omega_BN_B``).
 
     Notes
     -----
     ``dq/dt = 1/2 Xi(q) omega``; ``J domega/dt = tau_B + tau_d - omega x (J omega + A h_w) - A tau_w``;
-    ``dh_w/dt = tau_w``. Canuto et al. (2018), Ch 7.3 (Euler equations with momentum exchange devices).
+    ``dh_w/dt = tau_w``. Canuto et al. (2018), Sec 7.3 and 9.5 (Euler equations with momentum
+    exchange devices).
     """
     J0 = validate_inertia(np.diag([100.0, 200.0, 300.0]) if J_B is None else J_B)
     A = _wheel_axes(int(n_wheels), wheel_axes)
+    Js = None if wheel_inertia is None or not n_wheels else _wheel_inertias(int(n_wheels), wheel_inertia)
     q = symbols(QUAT_STATES)
     w = symbols(RATE_STATES)
     hw = symbols([f"h_w_{k + 1}" for k in range(n_wheels)]) if n_wheels else ca.SX(0, 1)
     tau = symbols("tau_B_x tau_B_y tau_B_z")
     tw = symbols([f"tau_w_{k + 1}" for k in range(n_wheels)]) if n_wheels else ca.SX(0, 1)
     td = symbols("tau_d_B_x tau_d_B_y tau_d_B_z")
-    p = symbols(INERTIA_PARAMS)
+    js_names = [f"J_s_{k + 1}" for k in range(n_wheels)] if Js is not None else []
+    p = symbols([*INERTIA_PARAMS, *js_names])
     J = inertia_matrix(p)
     Ad = ca.DM(A)
     h_w_B = ca.mtimes(Ad, hw) if n_wheels else None
     tau_w_B = ca.mtimes(Ad, tw) if n_wheels else None
     wdot = euler_equations(w, J, tau + td, h_w_B, tau_w_B)
     rhs = ca.vertcat(quaternion_kinematics(q, w), wdot, tw)
+    x = ca.vertcat(q, w, hw)
     units = {n: "-" for n in QUAT_STATES} | {n: "rad/s" for n in RATE_STATES}
-    units |= {f"h_w_{k + 1}": "N m s" for k in range(n_wheels)} | {n: "kg m^2" for n in INERTIA_PARAMS}
+    units |= {f"h_w_{k + 1}": "N m s" for k in range(n_wheels)} | {n: "kg m^2" for n in (*INERTIA_PARAMS, *js_names)}
+    defaults = inertia_params(J0)
+    y, outputs = None, None
+    if Js is not None:
+        js = p[6:]
+        speed = hw / js - ca.mtimes(Ad.T, w)
+        y, outputs = ca.vertcat(x, speed), [*names_of(x), *(f"Omega_w_{k + 1}" for k in range(n_wheels))]
+        units |= {f"Omega_w_{k + 1}": "rad/s" for k in range(n_wheels)}
+        defaults |= dict(zip(js_names, Js))
     return Model.build(
-        name,
-        x=ca.vertcat(q, w, hw),
-        u=ca.vertcat(tau, tw),
-        w=td,
-        p=p,
-        rhs=rhs,
-        defaults=inertia_params(J0),
-        units=units,
+        name, x=x, u=ca.vertcat(tau, tw), w=td, p=p, rhs=rhs, y=y, outputs=outputs, defaults=defaults, units=units
     )
+
+
+def rigid_body_with_wheels(
+    J_total, wheel_inertia, wheel_axes=None, *, n_wheels: int | None = None, name: str = "rigid_body"
+) -> Model:
+    """Rigid body with reaction wheels from the whole spacecraft's inertia and the rotors' axial inertias.
+
+    Parameters
+    ----------
+    J_total : array_like
+        Inertia of the whole spacecraft (rotors included, as a CAD model gives it) about its centre of
+        mass, body axes [kg m^2], shape ``(3, 3)`` or ``(3,)``.
+    wheel_inertia : float or array_like
+        Axial inertia ``J_s_k`` of each rotor [kg m^2], scalar or ``(n,)``.
+    wheel_axes : array_like, optional
+        Shape ``(3, n)`` unit spin axes (body axes); default as :func:`rigid_body_model`.
+    n_wheels : int, optional
+        Number of wheels when ``wheel_axes`` is omitted (3 or 4); else taken from ``wheel_axes``.
+    name : str
+
+    Returns
+    -------
+    Model
+        :func:`rigid_body_model` with ``J_B = J_total - sum_k J_s_k a_k a_k^T``, parameters ``J_s_k`` and
+        the wheel-speed outputs ``Omega_w_k`` [rad/s]. Initial wheel momenta from wheel speeds:
+        :func:`wheel_momentum`.
+
+    Raises
+    ------
+    InertiaError
+        ``J_total`` or the reduced ``J_B`` is not a physical inertia.
+    ModelError
+        Bad axes or non-positive rotor inertias.
+    """
+    Jt = validate_inertia(J_total, "J_total")
+    if n_wheels is None:
+        if wheel_axes is None:
+            raise ModelError("n_wheels: give n_wheels (3 or 4) or wheel_axes (3, n)")
+        n_wheels = int(np.shape(wheel_axes)[1]) if np.ndim(wheel_axes) == 2 else -1
+    A = _wheel_axes(int(n_wheels), wheel_axes)
+    Js = _wheel_inertias(A.shape[1], wheel_inertia)
+    J_B = validate_inertia(Jt - (A * Js) @ A.T, "J_total - sum J_s a a^T")
+    return rigid_body_model(J_B, n_wheels=A.shape[1], wheel_axes=A, wheel_inertia=Js, name=name)
+
+
+def wheel_momentum(Omega_w, omega_BN_B, wheel_inertia, wheel_axes) -> np.ndarray:
+    """Absolute axial rotor momenta ``h_w_k = J_s_k (Omega_k + a_k . omega_BN_B)`` [N m s] (the model's states).
+
+    Parameters
+    ----------
+    Omega_w : array_like, shape ``(n,)``
+        Wheel speeds relative to the body [rad/s].
+    omega_BN_B : array_like, shape ``(3,)``
+        Body rate [rad/s].
+    wheel_inertia : float or array_like, shape ``(n,)``
+        Axial rotor inertias [kg m^2].
+    wheel_axes : array_like, shape ``(3, n)``
+        Unit spin axes, body axes.
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(n,)``.
+    """
+    A = check_finite("wheel_axes", wheel_axes)
+    if A.ndim != 2 or A.shape[0] != 3:
+        raise ModelError(f"wheel_axes: expected shape (3, n), got {A.shape}")
+    A = _wheel_axes(A.shape[1], A)
+    Om = check_finite("Omega_w", Omega_w).reshape(-1)
+    w = check_finite("omega_BN_B", omega_BN_B).reshape(-1)
+    if Om.shape != (A.shape[1],) or w.shape != (3,):
+        raise ModelError(f"Omega_w ({A.shape[1]},) and omega_BN_B (3,) expected, got {Om.shape}, {w.shape}")
+    return _wheel_inertias(A.shape[1], wheel_inertia) * (Om + A.T @ w)
 
 
 def orbital_attitude_model(
@@ -366,6 +471,8 @@ __all__ = [
     "quaternion_kinematics",
     "euler_equations",
     "rigid_body_model",
+    "rigid_body_with_wheels",
+    "wheel_momentum",
     "orbital_attitude_model",
     "gravity_gradient_coefficients",
     "gravity_gradient_stability",

@@ -3,8 +3,9 @@
 Conventions (shared with :func:`emcraft.symbolic.rigid_body.rigid_body_model`)
 ----------------------------------------------------------------------------
 - Wheel spin axes are the **columns** of ``A_B`` (shape ``(3, n)``, unit, body axes).
-- ``h_w`` (``(n,)`` [N m s]) is each wheel's axial momentum relative to the body; ``tau_w`` (``(n,)`` [N m])
-  the net torque applied **to** the rotors (motor minus friction), so ``dh_w/dt = tau_w`` and the body feels
+- ``h_w`` (``(n,)`` [N m s]) is each rotor's **absolute** axial momentum ``J_s (Omega + a . omega_BN_B)``
+  (``Omega`` the speed relative to the body; see :mod:`emcraft.symbolic.rigid_body`); ``tau_w`` (``(n,)``
+  [N m]) the net torque applied **to** the rotors (motor minus friction), so ``dh_w/dt = tau_w`` and the body feels
   ``-A_B tau_w``. A desired body control torque ``tau_B`` is therefore produced by ``tau_w = -A_B^+ tau_B +
   N z`` for any ``z`` (``N`` a null-space basis of ``A_B``): null-space motion changes the wheel momenta
   without torque on the body, which is what momentum management uses.

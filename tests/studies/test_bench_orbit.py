@@ -8,7 +8,12 @@ def test_bench_orbit_runs(tmp_path):
     m = s["metrics"]
     assert m["rk4_compiled_error_m"]["value"] <= 1.0
     assert m["scipy_error_m"]["value"] <= 1.0
-    assert m["reference_check_m"]["value"] <= 0.2
+    assert m["reference_check_m"]["value"] <= 0.05
+    # the defaults table: cvodes (Adams) within 1 cm of DOP853 rtol 1e-13 after the day; the former
+    # default (BDF, rtol 1e-10) reported for comparison
+    assert m["default_j2_cvodes_default_error_m"]["value"] <= 0.01
+    assert m["default_j2_cvodes_bdf_rtol1e-10_error_m"]["value"] > 0
+    assert s["claims"] and all(c["passed"] for c in s["claims"])
     # VM and compiled fixed-step paths compute the same numbers
     assert m["rk4_vm_error_m"]["value"] == m["rk4_compiled_error_m"]["value"]
     assert m["ratio_rk4_compiled_vs_scipy"]["value"] > 0
