@@ -325,7 +325,7 @@ def stability_inequality(
         fr = sens.f
         Vm, Sm = sens.V_mag, sens.S_mag
     else:
-        fr = check_finite("f", f).reshape(-1)
+        fr = check_frequency_grid(f)
         As, Bs, Cs, Ds = sens.matrices
         S = freqresp(As, Bs, Cs, Ds, fr, sens.T)
         Sm = magnitude(S)
@@ -415,6 +415,22 @@ def _psd(name: str, S, f: np.ndarray) -> np.ndarray:
     return a
 
 
+def check_frequency_grid(f, name: str = "f") -> np.ndarray:
+    """A frequency grid [Hz]: finite, non-negative, strictly increasing, shape ``(k,)``; else :class:`InputError`."""
+    fr = check_finite(name, f).reshape(-1)
+    if fr.size == 0:
+        raise InputError(f"{name}: empty frequency grid")
+    if np.any(fr < 0):
+        raise InputError(f"{name}: frequencies must be >= 0 [Hz] (one-sided spectra), got min {fr.min():.3g} Hz")
+    if np.any(np.diff(fr) <= 0):
+        k = int(np.argmax(np.diff(fr) <= 0))
+        raise InputError(
+            f"{name}: the frequency grid must be strictly increasing (f[{k}] = {fr[k]:.6g} Hz, f[{k + 1}] = "
+            f"{fr[k + 1]:.6g} Hz); sort it (np.unique)"
+        )
+    return fr
+
+
 def performance_inequality(
     f, terms: Sequence[tuple], S_req, band: tuple[float, float] | None = None
 ) -> PerformanceCheck:
@@ -439,9 +455,10 @@ def performance_inequality(
     Raises
     ------
     NonFiniteError
-        Non-finite spectra or responses. ``InputError`` for negative densities or an empty band.
+        Non-finite spectra or responses. ``InputError`` for negative densities, an empty band, or a
+        negative, unsorted or repeated frequency grid.
     """
-    fr = check_finite("f", f).reshape(-1)
+    fr = check_frequency_grid(f)
     pred = np.zeros_like(fr)
     for k, (H, S_in) in enumerate(terms):
         Hm = magnitude(check_finite(f"terms[{k}] H", np.abs(H)) if not np.iscomplexobj(H) else np.asarray(H))
@@ -490,6 +507,7 @@ def performance_inequality_sv(sens: Sensitivity, S_d, S_wm, S_req, band=None) ->
 
 __all__ = [
     "Uncertainty",
+    "check_frequency_grid",
     "delay_uncertainty",
     "lag_uncertainty",
     "resonance_uncertainty",

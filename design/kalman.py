@@ -57,6 +57,18 @@ class KalmanPredictor:
     form: str = "predictor"
 
 
+def _check_covariance(name: str, Q, what: str) -> None:
+    """A covariance must be symmetric positive semi-definite (to round-off)."""
+    scale = max(float(np.max(np.abs(Q))), 1e-300)
+    if np.max(np.abs(Q - Q.T)) > 1e-9 * scale:
+        raise DesignError(f"{name}: the {what} covariance must be symmetric (max |Q - Q^T| = {np.max(np.abs(Q - Q.T)):.3g})")
+    ev = np.linalg.eigvalsh(0.5 * (Q + Q.T))
+    if ev.min() < -1e-12 * scale:
+        raise DesignError(
+            f"{name}: the {what} covariance must be positive semi-definite, its smallest eigenvalue is {ev.min():.3g}"
+        )
+
+
 def kalman_predictor(A, G, C, Qw, Rv) -> KalmanPredictor:
     """Steady-state Kalman predictor gain (predictor form) from the filter DARE.
 
@@ -97,6 +109,7 @@ def kalman_predictor(A, G, C, Qw, Rv) -> KalmanPredictor:
         raise ShapeError(f"Rv: expected shape ({C.shape[0]}, {C.shape[0]}) like C's rows, got {Rv.shape}")
     if np.linalg.eigvalsh(0.5 * (Rv + Rv.T)).min() <= 0:
         raise DesignError("Rv: the measurement-noise covariance must be positive definite")
+    _check_covariance("Qw", Qw, "process-noise")
     ob = observability(A, C)
     if not ob.full:
         ev = ob.weakest_mode

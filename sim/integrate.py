@@ -399,7 +399,8 @@ def simulate_discrete(
     if not np.all(np.isfinite(X)):
         k = int(np.argmax(~np.all(np.isfinite(X), axis=1)))
         raise NonFiniteError(f"simulate_discrete: the state of {model.name} went non-finite at t = {tg[k]:g} s")
-    return Trajectory(tg, X, _outputs(model, tg, X, U, W, pv), model.states, model.outputs, "discrete")
+    ui = np.minimum(np.arange(n + 1), n - 1)
+    return Trajectory(tg, X, _outputs(model, tg, X, U[ui], W[ui], pv), model.states, model.outputs, "discrete")
 
 
 def _outputs(model: Model, ts, X, Us, Ws, pv) -> np.ndarray:

@@ -112,6 +112,25 @@ def _unpack(packed, n: int, shape: tuple[int, ...]) -> np.ndarray:
     return a.reshape((n, *shape))
 
 
+def numeric_guard(check):
+    """Decorator: run ``check(*args, **kwargs)`` before the function on numeric calls (no CasADi argument).
+
+    The CasADi path is never checked (symbols have no value); numpy and float calls are, so that a bad
+    number raises a typed error naming the argument instead of returning a silent NaN.
+    """
+
+    def deco(f):
+        @functools.wraps(f)
+        def wrapper(*args, **kwargs):
+            if not any(is_casadi(a) for a in (*args, *kwargs.values())):
+                check(*args, **kwargs)
+            return f(*args, **kwargs)
+
+        return wrapper
+
+    return deco
+
+
 def dual(*in_shapes: tuple[int, ...], out: tuple[int, ...] | Sequence[tuple[int, ...]]):
     """Decorate a CasADi-written function so it also takes numpy arrays, batched on the first axis.
 
@@ -223,4 +242,4 @@ def period_ratio(
     return k
 
 
-__all__ = ["is_casadi", "is_symbolic", "check_finite", "as_batch", "dual", "period_ratio", "CASADI_TYPES"]
+__all__ = ["is_casadi", "is_symbolic", "check_finite", "as_batch", "dual", "numeric_guard", "period_ratio", "CASADI_TYPES"]

@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .arrays import check_finite, dual, is_casadi
+from .arrays import check_finite, dual, is_casadi, numeric_guard
 from .constants import F_EARTH, OMEGA_EARTH, R_EARTH
 from .errors import InputError
 
@@ -231,6 +231,15 @@ def altitude(r_BN_N, ellipsoid: bool = True, R: float = R_EARTH, f: float = F_EA
     return r - R * (1.0 - f * s * s)
 
 
+def _check_drag(r_BN_N, v_BN_N, Cd=2.2, A=1.1, m=1050.0, *args, **kwargs) -> None:
+    """Numeric guard of :func:`drag_acceleration`: ``m > 0``, ``A >= 0``, ``Cd >= 0``."""
+    for name, v, strict in (("m", m, True), ("A", A, False), ("Cd", Cd, False)):
+        f = float(check_finite(name, v))
+        if f < 0 or (strict and f == 0):
+            raise InputError(f"{name}: expected {'> 0' if strict else '>= 0'} ({name} is the {dict(m='mass [kg]', A='reference area [m^2]', Cd='drag coefficient')[name]}), got {f:g}")
+
+
+@numeric_guard(_check_drag)
 @dual((3,), (3,), out=(3,))
 def drag_acceleration(
     r_BN_N, v_BN_N, Cd: float = 2.2, A: float = 1.1, m: float = 1050.0, omega_E: float = OMEGA_EARTH, ellipsoid=True
@@ -246,7 +255,8 @@ def drag_acceleration(
     A : float
         Reference area [m^2] (default 1.1 m^2, the GOCE cross-section, docs/REFERENCE.md).
     m : float
-        Mass [kg] (default 1050 kg, GOCE at launch).
+        Mass [kg] (default 1050 kg, GOCE at launch). Numeric ``m <= 0``, ``A < 0`` or ``Cd < 0`` raise
+        :class:`InputError`.
     omega_E : float
         Earth rotation rate [rad/s]; the atmosphere co-rotates with the Earth about the N z axis.
     ellipsoid : bool

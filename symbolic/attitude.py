@@ -27,31 +27,15 @@ expression exports to generated C.
 
 from __future__ import annotations
 
-import functools
-
 import casadi as ca
 import numpy as np
 
 from .arrays import as_batch, check_finite, dual, is_casadi
+from .arrays import numeric_guard as _guard
 from .errors import InputError, OrthogonalityError, QuaternionError
 
 QUAT_UNIT_TOL = 1e-6
 """Tolerance on ``| |q| - 1 |`` accepted by the numeric entry points (unitless)."""
-
-
-def _guard(check):
-    """Run ``check(*args, **kwargs)`` on numeric (non-CasADi) calls before the wrapped function."""
-
-    def deco(f):
-        @functools.wraps(f)
-        def wrapper(*args, **kwargs):
-            if not any(is_casadi(a) for a in args):
-                check(*args, **kwargs)
-            return f(*args, **kwargs)
-
-        return wrapper
-
-    return deco
 
 
 def _unit_quat(name: str, q) -> None:

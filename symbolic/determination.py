@@ -357,6 +357,11 @@ def _newton_lambda(B, lam, w_sum, coeffs=None):
         f = ((lam**2 - ab) * lam - c) * lam + c0
         fp = (4 * lam**2 - 2 * ab) * lam - c
         ok = np.abs(fp) > _TINY
+        # the residual at its round-off floor (|f| within a few ulps of the sum of its terms' sizes) is
+        # converged whatever the step says: near-degenerate top eigenvalues make f' small and the step
+        # f / f' pure round-off, above any fixed step tolerance
+        floor = 16 * np.finfo(float).eps * (lam**4 + np.abs(ab) * lam**2 + np.abs(c * lam) + np.abs(c0))
+        done |= np.abs(f) <= floor
         step = np.where(ok & ~done, f / np.where(ok, fp, 1.0), 0.0)
         lam -= step
         # a problem is frozen after its first step below tolerance: further steps would only add the
@@ -669,18 +674,33 @@ def _ca_jacobi(A, n_sweeps):
 
 def _ca_svd_rotation(B, n_sweeps):
     """``U diag(1, 1, det U det V) V^T`` as ``u1 v1^T + u2 v2^T + (u1 x u2)(v1 x v2)^T`` over the two largest
-    singular values, from the Jacobi eigen-decomposition of ``B^T B`` (``u_i = B v_i / s_i``)."""
-    ev, V = _ca_jacobi(ca.mtimes(B.T, B), n_sweeps)
+    singular values, by one-sided (Hestenes) Jacobi on ``B`` itself: plane rotations from the right
+    orthogonalise the columns of ``W = B V``, so that ``s_i = |W_i|`` and ``u_i = W_i / s_i``. Working on
+    ``B`` rather than on ``B^T B`` keeps the conditioning of the problem (an eigen-decomposition of
+    ``B^T B`` squares it). Golub & Van Loan, Sec 8.6.3."""
+    W = [B[:, k] for k in range(3)]
+    V = [ca.DM.eye(3)[:, k] for k in range(3)]
+    for _ in range(n_sweeps):
+        for p in range(2):
+            for q in range(p + 1, 3):
+                alpha, beta, gamma = ca.dot(W[p], W[p]), ca.dot(W[q], W[q]), ca.dot(W[p], W[q])
+                ok = ca.fabs(gamma) > 1e-300
+                zeta = (beta - alpha) / ca.if_else(ok, 2 * gamma, 1)
+                t = ca.if_else(zeta >= 0, 1, -1) / (ca.fabs(zeta) + ca.sqrt(zeta**2 + 1))
+                t = ca.if_else(ok, t, 0)
+                c = 1 / ca.sqrt(t**2 + 1)
+                sn = c * t
+                W[p], W[q] = c * W[p] - sn * W[q], sn * W[p] + c * W[q]
+                V[p], V[q] = c * V[p] - sn * V[q], sn * V[p] + c * V[q]
+    s2 = [ca.dot(Wk, Wk) for Wk in W]
     cands = []
     for kmin in range(3):
         i, j = [x for x in range(3) if x != kmin]
-        vi, vj = V[:, i], V[:, j]
-        ui = ca.mtimes(B, vi)
-        uj = ca.mtimes(B, vj)
-        ui = ui / ca.norm_2(ui)
-        uj = uj / ca.norm_2(uj)
+        vi, vj = V[i], V[j]
+        ui = W[i] / ca.sqrt(ca.fmax(s2[i], 1e-300))
+        uj = W[j] / ca.sqrt(ca.fmax(s2[j], 1e-300))
         cands.append(ca.mtimes(ui, vi.T) + ca.mtimes(uj, vj.T) + ca.mtimes(ca.cross(ui, uj), ca.cross(vi, vj).T))
-    return _ca_select([-e for e in ev], cands)
+    return _ca_select([-e for e in s2], cands)
 
 
 def _ca_wahba_cov(b, w, sig):

@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .arrays import dual, is_casadi
+import numpy as np
+
+from .arrays import as_batch, check_finite, dual, is_casadi, numeric_guard
 from .attitude import check_unit_quaternion, dcm_from_quat
 from .constants import J2_EARTH, J3_EARTH, J4_EARTH, J5_EARTH, J6_EARTH, MU_EARTH, R_EARTH
 from .errors import InputError
@@ -95,6 +97,14 @@ def zonal_acceleration(r_BN_N, degree: int | None = None, mu: float = MU_EARTH, 
     return mu / r2 * (c_r * rhat - c_z * zhat)
 
 
+def _check_position(r_BN_N, *args, **kwargs) -> None:
+    """Numeric guard: a finite, non-zero position (gravity is singular at the centre)."""
+    r, _ = as_batch("r_BN_N", check_finite("r_BN_N", r_BN_N), (3,))
+    if np.any(np.linalg.norm(r, axis=1) == 0):
+        raise InputError("r_BN_N: zero position vector; point-mass gravity is singular at the Earth's centre")
+
+
+@numeric_guard(_check_position)
 @dual((3,), out=(3,))
 def gravity_acceleration(r_BN_N, degree: int | None = None, mu: float = MU_EARTH, R: float = R_EARTH, J=J_EARTH):
     """Total gravitational acceleration: central term plus zonal harmonics ``J2 .. J_degree``.
@@ -109,7 +119,7 @@ def gravity_acceleration(r_BN_N, degree: int | None = None, mu: float = MU_EARTH
 
     Returns
     -------
-    a_N : shape ``(3,)`` or ``(n, 3)`` [m/s^2].
+    a_N : shape ``(3,)`` or ``(n, 3)`` [m/s^2]. A numeric ``r = 0`` raises :class:`InputError`.
 
     Notes
     -----

@@ -373,6 +373,16 @@ class Model:
         -------
         numpy.ndarray
             Shape ``(n_p,)``.
+
+        Raises
+        ------
+        ModelError
+            Unknown name or wrong length.
+        InputError
+            A value outside its physical domain, checked by :func:`check_parameters` with the builders'
+            own checks (an inertia that is not positive definite or violates the triangle inequality, a
+            non-positive mass, ...): every path that takes ``p=`` (integrate, ClosedLoop, Monte Carlo)
+            goes through here.
         """
         vec = np.array(self.defaults, dtype=float)
         if values is not None and not isinstance(values, Mapping):
@@ -386,6 +396,7 @@ class Model:
             if k not in self.params:
                 raise ModelError(f"p: unknown parameter {k!r} of {self.name}; the parameters are {list(self.params)}")
             vec[self.params.index(k)] = float(check_finite(k, v))
+        check_parameters(self.name, self.params, vec)
         return vec
 
     def symbolic(self, sym: type = ca.SX):
@@ -416,6 +427,55 @@ class Model:
             f"Model({self.name!r}, {form}, states={list(self.states)}, inputs={list(self.inputs)}, "
             f"disturbances={list(self.disturbances)}, outputs={list(self.outputs)}, params={list(self.params)})"
         )
+
+
+# ---------------------------------------------------------------------- physical parameter checks
+
+_INERTIA_SUFFIXES = ("J_B_xx", "J_B_yy", "J_B_zz", "J_B_xy", "J_B_xz", "J_B_yz")
+_POSITIVE = re.compile(r"(^|_)(mass|m|mu|n_orb|J_s_\d+|area|A_ref|tau_[a-z0-9_]*)$")
+_NON_NEGATIVE = re.compile(r"(^|_)sigma(_[A-Za-z0-9_]*)?$")
+
+
+def check_parameters(model_name: str, names: Sequence[str], values) -> None:
+    """Physical checks of a parameter vector by parameter name (the builders' checks, shared).
+
+    Groups ``<prefix>J_B_xx .. <prefix>J_B_yz`` go through
+    :func:`~emcraft.symbolic.rigid_body.validate_inertia`; masses (``mass``, ``m``), gravitational
+    parameters (``mu``), orbit rates (``n_orb``), rotor inertias (``J_s_k``), areas and time constants
+    (``tau_*``) must be positive; standard deviations (``sigma*``) non-negative.
+
+    Parameters
+    ----------
+    model_name : str
+        For messages.
+    names : sequence of str
+        Parameter names.
+    values : array_like
+        Values in ``names`` order, SI units.
+
+    Raises
+    ------
+    InertiaError
+        An inertia group that is not a physical inertia.
+    InputError
+        A value outside its domain; the message names the parameter.
+    """
+    from .errors import InputError
+    from .rigid_body import validate_inertia  # late: rigid_body builds Models
+
+    vals = dict(zip(names, np.asarray(values, dtype=float).reshape(-1)))
+    for n, v in vals.items():
+        if n.endswith("J_B_xx"):
+            pre = n[: -len("J_B_xx")]
+            if all(pre + k in vals for k in _INERTIA_SUFFIXES):
+                xx, yy, zz, xy, xz, yz = (vals[pre + k] for k in _INERTIA_SUFFIXES)
+                validate_inertia(
+                    np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]), f"p: {pre}J_B of {model_name}"
+                )
+        elif _POSITIVE.search(n) and not v > 0:
+            raise InputError(f"p: parameter {n!r} of {model_name} must be > 0, got {v:g}")
+        elif _NON_NEGATIVE.search(n) and not v >= 0:
+            raise InputError(f"p: parameter {n!r} of {model_name} is a standard deviation, must be >= 0, got {v:g}")
 
 
 # ---------------------------------------------------------------------- transformations
@@ -975,6 +1035,7 @@ def augment(plant: Model, disturbance: Model, into: Mapping[str, str], *, name: 
 
 __all__ = [
     "Model",
+    "check_parameters",
     "symbols",
     "names_of",
     "with_defaults",

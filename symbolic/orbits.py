@@ -33,7 +33,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from .arrays import as_batch, check_finite, dual, is_casadi
+from .arrays import as_batch, check_finite, dual, is_casadi, numeric_guard
 from .constants import MU_EARTH, R_EARTH
 from .errors import ConvergenceError, InputError
 from .gravity import J_EARTH, gravity_acceleration, gravity_potential
@@ -254,6 +254,32 @@ def _angle(a, b, n):
     return ca.atan2(ca.dot(ca.cross(a, b), n), ca.dot(a, b) * ca.norm_2(n))
 
 
+def _positive(name: str, v) -> float:
+    f = float(check_finite(name, v))
+    if not f > 0:
+        raise InputError(f"{name}: expected a positive value, got {f:g}")
+    return f
+
+
+def _check_rv(r_BN_N, v_BN_N, mu: float = MU_EARTH) -> None:
+    """Numeric guard of :func:`coe_from_rv`: non-zero r, non-zero angular momentum, mu > 0."""
+    r, _ = as_batch("r_BN_N", r_BN_N, (3,))
+    v, _ = as_batch("v_BN_N", v_BN_N, (3,))
+    _positive("mu", mu)
+    rn = np.linalg.norm(r, axis=1)
+    if np.any(rn == 0):
+        raise InputError("r_BN_N: zero position vector; the orbit (and gravity) is singular at the centre")
+    hn = np.linalg.norm(np.cross(r, v), axis=1)
+    scale = rn * np.maximum(np.linalg.norm(v, axis=1), np.sqrt(_positive("mu", mu) / rn))
+    if np.any(hn <= 1e-12 * scale):
+        k = int(np.argmin(hn / scale))
+        raise InputError(
+            f"r_BN_N, v_BN_N: radial (rectilinear) state at batch index {k} (|r x v| = {hn[k]:.3g} m^2/s): "
+            "the orbit plane and the conic elements are undefined; perturb the velocity off the radial direction"
+        )
+
+
+@numeric_guard(_check_rv)
 @dual((3,), (3,), out=(6,))
 def coe_from_rv(r_BN_N, v_BN_N, mu: float = MU_EARTH):
     """Classical elements ``(p, e, i, raan, argp, nu)`` from a Cartesian state (every conic).
@@ -261,7 +287,8 @@ def coe_from_rv(r_BN_N, v_BN_N, mu: float = MU_EARTH):
     Parameters
     ----------
     r_BN_N, v_BN_N : array_like or casadi
-        Position [m] and velocity [m/s], ``(3,)`` or ``(n, 3)``; ``r x v != 0``.
+        Position [m] and velocity [m/s], ``(3,)`` or ``(n, 3)``; ``r x v != 0`` (numeric input with
+        ``r = 0`` or a radial state, ``|r x v| <= 1e-12 |r| |v|``, raises :class:`InputError`).
     mu : float
         [m^3/s^2].
 
@@ -303,6 +330,25 @@ def _rot313(raan, inc, argp):
     )
 
 
+def _check_coe(coe, mu: float = MU_EARTH) -> None:
+    """Numeric guard of :func:`rv_from_coe`: p > 0, e >= 0, a physical branch of a hyperbola, mu > 0."""
+    c, _ = as_batch("coe", coe, (6,))
+    _positive("mu", mu)
+    p, e, nu = c[:, 0], c[:, 1], c[:, 5]
+    for bad, what in ((p <= 0, "p (semi-latus rectum) must be > 0 [m]"), (e < 0, "e must be >= 0")):
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise InputError(f"coe: {what}, got p = {p[k]:g} m, e = {e[k]:g} at batch index {k}")
+    den = 1.0 + e * np.cos(nu)
+    if np.any(den <= 0):
+        k = int(np.argmax(den <= 0))
+        raise InputError(
+            f"coe: 1 + e cos(nu) = {den[k]:.3g} <= 0 at batch index {k}: the true anomaly is beyond the asymptote "
+            "of the hyperbola (no physical point); |nu| must stay below arccos(-1/e)"
+        )
+
+
+@numeric_guard(_check_coe)
 @dual((6,), out=[(3,), (3,)])
 def rv_from_coe(coe, mu: float = MU_EARTH):
     """Cartesian state from classical elements ``(p, e, i, raan, argp, nu)`` (every conic).
@@ -311,7 +357,8 @@ def rv_from_coe(coe, mu: float = MU_EARTH):
     ----------
     coe : array_like or casadi
         ``(6,)`` or ``(n, 6)``, order :data:`COE_NAMES`; ``p > 0``, ``e >= 0``, and on a hyperbola
-        ``1 + e cos(nu) > 0`` (the physical branch).
+        ``1 + e cos(nu) > 0`` (the physical branch); numeric input outside these raises
+        :class:`InputError`.
     mu : float
 
     Returns
@@ -560,7 +607,13 @@ def _kepler_e_casadi(M, e, n_iter):
     s = ca.sign(Mr)
     s = ca.if_else(s == 0, 1, s)
     Ma = ca.fabs(Mr)
-    E = ca.fmin(Ma + e, math.pi)
+    # e > 0.5: start at the root of the cubic (1 - e) E + e E^3 / 6 = M (sin E >= E - E^3/6 puts it left of
+    # the root; the first Newton step crosses over and the iterates then decrease monotonically); it is
+    # accurate where E = M + e is poor (e -> 1, small M). Written with sinh/asinh (no cancellation).
+    ec = ca.fmax(e, 0.5)
+    pc = ca.fmax(6 * (1 - ec) / ec, 1e-300)
+    Ec = 2 * ca.sqrt(pc / 3) * ca.sinh(ca.asinh(4.5 * Ma / ec / pc * ca.sqrt(3 / pc)) / 3)
+    E = ca.if_else(e > 0.5, ca.fmin(Ec, math.pi), ca.fmin(Ma + e, math.pi))
     for _ in range(n_iter):
         E = E - (E - e * ca.sin(E) - Ma) / (1 - e * ca.cos(E))
     return s * E + 2 * math.pi * k
@@ -601,11 +654,18 @@ def kepler_elliptic(M, e, *, tol: float = 1e-15, max_iter: int = 100, n_iter: in
     (``f' = 1 - e cos E > 0``) and convex on ``[0, pi]`` (``f'' = e sin E >= 0``), and the start
     ``E0 = min(M + e, pi)`` has ``f(E0) >= 0``, so Newton's iterates decrease monotonically to the root and
     never leave ``[M, E0]`` (Newton on a convex increasing function started right of the root; e.g.
-    Ortega & Rheinboldt 1970, 13.3.4). The root lies in ``[M, M + e]``. Measured: 5 iterations reach
-    ``1e-15`` rad for ``e <= 0.9``; at most 11 for ``e <= 0.999`` (tested), hence 12 in the CasADi path.
+    Ortega & Rheinboldt 1970, 13.3.4). The root lies in ``[M, M + e]``. The CasADi path (fixed iteration
+    count) starts at that point for ``e <= 0.5`` and at the root of the cubic expansion
+    ``(1 - e) E + e E^3 / 6 = M`` for ``e > 0.5``, so that its 12 iterations agree with the numeric path to
+    1e-13 rad for every ``0 <= e < 1`` (tested up to ``e = 1 - 1e-12``). A numeric ``e`` outside
+    ``[0, 1)`` is refused on both paths; a symbolic ``e`` is not checked.
     Vallado (2013) Algorithm 2; Canuto et al. (2018) Ch 3.
     """
     if is_casadi(M) or is_casadi(e):
+        if not is_casadi(e):
+            ev = check_finite("e", e)
+            if np.any(ev >= 1) or np.any(ev < 0):
+                raise InputError(f"e: kepler_elliptic needs an ellipse, 0 <= e < 1, got e = {ev}; use kepler_hyperbolic")
         return _kepler_e_casadi(M, e, n_iter)
     Mv, ev = np.broadcast_arrays(check_finite("M", M), check_finite("e", e))
     if np.any(ev >= 1) or np.any(ev < 0):

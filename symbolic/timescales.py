@@ -78,7 +78,8 @@ def julian_date(year, month, day, hour=0, minute=0, second=0.0):
     Parameters
     ----------
     year, month, day : int or array_like of int
-        Gregorian calendar date, year >= 1583, month 1..12, day 1..31 (broadcast together).
+        Gregorian calendar date, year >= 1583, month 1..12, day 1..(days of that month) (broadcast
+        together); ``julian_date(2023, 2, 31)`` raises :class:`InputError`.
     hour, minute : int or array_like
         Time of day.
     second : float or array_like
@@ -102,6 +103,13 @@ def julian_date(year, month, day, hour=0, minute=0, second=0.0):
         raise InputError(f"year: expected an integer year >= 1583 (Gregorian calendar), got {y}")
     if np.any((s < 0) | (s > 61)):
         raise InputError(f"second: expected 0 <= second <= 61, got {s}")
+    leap = ((y % 4 == 0) & (y % 100 != 0)) | (y % 400 == 0)
+    n_days = np.where(m == 2, np.where(leap, 29, 28), np.where(np.isin(m, (4, 6, 9, 11)), 30, 31))
+    if np.any(d > n_days):
+        k = np.argmax(np.broadcast_to(d > n_days, np.broadcast(y, m, d).shape))
+        yk, mk, dk = (np.broadcast_to(v, np.broadcast(y, m, d).shape).flat[k] for v in (y, m, d))
+        nk = np.broadcast_to(n_days, np.broadcast(y, m, d).shape).flat[k]
+        raise InputError(f"day: {int(yk)}-{int(mk):02d} has {int(nk)} days, got day {int(dk)}")
     yy = np.where(m <= 2, y - 1, y)
     mm = np.where(m <= 2, m + 12, m)
     a = np.floor(yy / 100)
