@@ -61,7 +61,9 @@ def _check_covariance(name: str, Q, what: str) -> None:
     """A covariance must be symmetric positive semi-definite (to round-off)."""
     scale = max(float(np.max(np.abs(Q))), 1e-300)
     if np.max(np.abs(Q - Q.T)) > 1e-9 * scale:
-        raise DesignError(f"{name}: the {what} covariance must be symmetric (max |Q - Q^T| = {np.max(np.abs(Q - Q.T)):.3g})")
+        raise DesignError(
+            f"{name}: the {what} covariance must be symmetric (max |Q - Q^T| = {np.max(np.abs(Q - Q.T)):.3g})"
+        )
     ev = np.linalg.eigvalsh(0.5 * (Q + Q.T))
     if ev.min() < -1e-12 * scale:
         raise DesignError(

@@ -242,4 +242,13 @@ def period_ratio(
     return k
 
 
-__all__ = ["is_casadi", "is_symbolic", "check_finite", "as_batch", "dual", "numeric_guard", "period_ratio", "CASADI_TYPES"]
+__all__ = [
+    "is_casadi",
+    "is_symbolic",
+    "check_finite",
+    "as_batch",
+    "dual",
+    "numeric_guard",
+    "period_ratio",
+    "CASADI_TYPES",
+]

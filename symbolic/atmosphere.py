@@ -236,7 +236,9 @@ def _check_drag(r_BN_N, v_BN_N, Cd=2.2, A=1.1, m=1050.0, *args, **kwargs) -> Non
     for name, v, strict in (("m", m, True), ("A", A, False), ("Cd", Cd, False)):
         f = float(check_finite(name, v))
         if f < 0 or (strict and f == 0):
-            raise InputError(f"{name}: expected {'> 0' if strict else '>= 0'} ({name} is the {dict(m='mass [kg]', A='reference area [m^2]', Cd='drag coefficient')[name]}), got {f:g}")
+            raise InputError(
+                f"{name}: expected {'> 0' if strict else '>= 0'} ({name} is the {dict(m='mass [kg]', A='reference area [m^2]', Cd='drag coefficient')[name]}), got {f:g}"
+            )
 
 
 @numeric_guard(_check_drag)

@@ -20,7 +20,6 @@ components. For a circular orbit with the orbital rate ``n = sqrt(mu / R^3)`` th
 from __future__ import annotations
 
 import casadi as ca
-
 import numpy as np
 
 from .arrays import as_batch, check_finite, dual, is_casadi, numeric_guard

@@ -469,9 +469,7 @@ def check_parameters(model_name: str, names: Sequence[str], values) -> None:
             pre = n[: -len("J_B_xx")]
             if all(pre + k in vals for k in _INERTIA_SUFFIXES):
                 xx, yy, zz, xy, xz, yz = (vals[pre + k] for k in _INERTIA_SUFFIXES)
-                validate_inertia(
-                    np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]), f"p: {pre}J_B of {model_name}"
-                )
+                validate_inertia(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]), f"p: {pre}J_B of {model_name}")
         elif _POSITIVE.search(n) and not v > 0:
             raise InputError(f"p: parameter {n!r} of {model_name} must be > 0, got {v:g}")
         elif _NON_NEGATIVE.search(n) and not v >= 0:

@@ -665,7 +665,9 @@ def kepler_elliptic(M, e, *, tol: float = 1e-15, max_iter: int = 100, n_iter: in
         if not is_casadi(e):
             ev = check_finite("e", e)
             if np.any(ev >= 1) or np.any(ev < 0):
-                raise InputError(f"e: kepler_elliptic needs an ellipse, 0 <= e < 1, got e = {ev}; use kepler_hyperbolic")
+                raise InputError(
+                    f"e: kepler_elliptic needs an ellipse, 0 <= e < 1, got e = {ev}; use kepler_hyperbolic"
+                )
         return _kepler_e_casadi(M, e, n_iter)
     Mv, ev = np.broadcast_arrays(check_finite("M", M), check_finite("e", e))
     if np.any(ev >= 1) or np.any(ev < 0):

@@ -320,7 +320,9 @@ def wheel_momentum(Omega_w, omega_BN_B, wheel_inertia, wheel_axes) -> np.ndarray
     Om = check_finite("Omega_w", Omega_w).reshape(-1)
     w = check_finite("omega_BN_B", omega_BN_B).reshape(-1)
     if Om.shape != (A.shape[1],) or w.shape != (3,):
-        raise ModelError(f"Omega_w ({A.shape[1]},) and omega_BN_B (3,) expected, got {Om.shape}, {w.shape}")
+        raise ModelError(
+            f"Omega_w: expected ({A.shape[1]},) wheel speeds [rad/s] (and omega_BN_B (3,)), got {Om.shape}, {w.shape}"
+        )
     return _wheel_inertias(A.shape[1], wheel_inertia) * (Om + A.T @ w)
 
 

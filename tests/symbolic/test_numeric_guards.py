@@ -72,7 +72,9 @@ def test_ill_conditioned_weights_single_svd_matches_batch():
         q_ref, cond = _svd_reference(b, r, w)
         if cond < 1e-5:
             continue
-        worst = max(worst, _angle(D.wahba_svd(b, r, w), q_ref), _angle(D.wahba_svd(b[None], r[None], w[None])[0], q_ref))
+        worst = max(
+            worst, _angle(D.wahba_svd(b, r, w), q_ref), _angle(D.wahba_svd(b[None], r[None], w[None])[0], q_ref)
+        )
     assert worst <= 1e-10
 
 

@@ -1,0 +1,296 @@
+"""Catalogue of bad inputs across the package: each class of mistake a user can make gets a typed error
+(a subclass of a builtin, from emcraft.symbolic.errors) whose message names the argument
+(docs/DESIGN.md, "Errors"). One row per class; the ids say what the mistake is."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from emcraft.design.inequalities import check_frequency_grid, performance_inequality
+from emcraft.design.kalman import kalman_predictor
+from emcraft.sim import integrate
+from emcraft.sim.integrate import simulate_discrete
+from emcraft.symbolic import (
+    Model,
+    coe_from_rv,
+    discretize,
+    drag_acceleration,
+    gravity_acceleration,
+    kepler_elliptic,
+    orbit_model,
+    rv_from_coe,
+    symbols,
+    with_defaults,
+)
+from emcraft.symbolic import determination as D
+from emcraft.symbolic import errors as E
+from emcraft.symbolic.attitude import (
+    dcm_from_quat,
+    quat_from_axis_angle,
+    quat_from_dcm,
+    quat_inv,
+    quat_normalize,
+    quat_rotate,
+    quat_slerp,
+    rotvec_from_quat,
+)
+from emcraft.symbolic.model import check_parameters
+from emcraft.symbolic.rigid_body import (
+    orbital_attitude_model,
+    rigid_body_model,
+    rigid_body_with_wheels,
+    validate_inertia,
+    wheel_momentum,
+)
+from emcraft.symbolic.timescales import julian_date
+
+RB = rigid_body_model()
+Q1 = [1.0, 0, 0, 0, 0, 0, 0]
+ORB = orbit_model(2)
+X_ORB = [7e6, 0, 0, 0, 7.5e3, 0]
+R_PAR = np.array([[1.0, 0, 0], [1.0, 0, 0]])
+A2 = 0.9 * np.eye(2)
+
+
+def _msd():
+    x = symbols("pos vel")
+    u = symbols("F")
+    p = symbols("k m")
+    return Model.build("msd_bad", x=x, u=u, p=p, rhs=ca.vertcat(x[1], (u - p[0] * x[0]) / p[1]), defaults=[0.5, 2.0])
+
+
+CASES = [
+    # attitude: quaternions and rotation matrices
+    ("dcm_from_quat non-unit", lambda: dcm_from_quat([2.0, 0, 0, 0]), E.QuaternionError, "q_BN:"),
+    ("dcm_from_quat wrong shape", lambda: dcm_from_quat(np.ones((2, 3))), E.ShapeError, "q_BN:"),
+    ("dcm_from_quat NaN", lambda: dcm_from_quat([np.nan, 0, 0, 1.0]), E.NonFiniteError, "q_BN:"),
+    ("quat_rotate non-unit", lambda: quat_rotate([0.0, 0, 0, 2.0], [1.0, 0, 0]), E.QuaternionError, "q_BN:"),
+    (
+        "quat_rotate batch non-unit",
+        lambda: quat_rotate(np.tile([1.0, 0, 0, 0.1], (3, 1)), np.eye(3)),
+        E.QuaternionError,
+        "q_BN:",
+    ),  # fmt: skip
+    ("quat_inv zero", lambda: quat_inv(np.zeros(4)), E.QuaternionError, "q:"),
+    ("quat_normalize zero", lambda: quat_normalize(np.zeros(4)), E.QuaternionError, "q:"),
+    ("rotvec_from_quat non-unit", lambda: rotvec_from_quat([2.0, 0, 0, 0]), E.QuaternionError, "q_BN:"),
+    ("quat_slerp infinite", lambda: quat_slerp([np.inf, 0, 0, 1.0], [1.0, 0, 0, 0], 0.5), E.NonFiniteError, "q_a:"),
+    (
+        "quat_from_dcm not orthogonal",
+        lambda: quat_from_dcm(np.diag([1.0, 1.0, 1.1])),
+        E.OrthogonalityError,
+        "dcm_BN:",
+    ),  # fmt: skip
+    ("quat_from_dcm reflection", lambda: quat_from_dcm(np.diag([1.0, 1.0, -1.0])), E.OrthogonalityError, "dcm_BN:"),
+    ("quat_from_axis_angle zero axis", lambda: quat_from_axis_angle(np.zeros(3), 1.0), E.InputError, "axis:"),
+    # integrate / simulate_discrete
+    ("integrate non-increasing grid", lambda: integrate(RB, [0.0, 0.0], Q1), E.InputError, "t:"),
+    ("integrate single-point grid", lambda: integrate(RB, [0.0], Q1), E.InputError, "t:"),
+    ("integrate x0 wrong size", lambda: integrate(RB, [0.0, 1.0], [1.0, 0, 0]), E.InputError, "x0:"),
+    ("integrate x0 NaN", lambda: integrate(RB, [0.0, 1.0], [np.nan] * 7), E.NonFiniteError, "x0:"),
+    (
+        "integrate x0 quaternion |q| = 2",
+        lambda: integrate(RB, [0.0, 1.0], [2.0, 0, 0, 0, 0, 0, 0]),
+        E.QuaternionError,
+        "x0:",
+    ),  # fmt: skip
+    ("integrate u wrong shape", lambda: integrate(RB, [0.0, 1.0, 2.0], Q1, u=np.zeros((5, 3))), E.InputError, "u:"),
+    ("integrate w non-finite", lambda: integrate(RB, [0.0, 1.0], Q1, w=[np.inf, 0, 0]), E.NonFiniteError, "w:"),
+    ("integrate unknown method", lambda: integrate(RB, [0.0, 1.0], Q1, method="euler"), E.InputError, "method:"),
+    ("integrate rk4 non-uniform grid", lambda: integrate(RB, [0.0, 1.0, 3.0], Q1, method="rk4"), E.InputError, "t:"),
+    ("integrate decimate 0", lambda: integrate(RB, [0.0, 1.0], Q1, decimate=0), E.InputError, "decimate:"),
+    ("integrate chunk 0", lambda: integrate(RB, [0.0, 1.0], Q1, method="rk4", chunk=0), E.InputError, "chunk:"),
+    (
+        "integrate cvodes_method",
+        lambda: integrate(RB, [0.0, 1.0], Q1, cvodes_method="rk45"),
+        E.InputError,
+        "cvodes_method:",
+    ),  # fmt: skip
+    ("integrate rtol negative", lambda: integrate(RB, [0.0, 1.0], Q1, rtol=-1e-9), E.InputError, "rtol:"),
+    ("integrate atol NaN", lambda: integrate(RB, [0.0, 1.0], Q1, atol=np.nan), E.NonFiniteError, "atol:"),
+    (
+        "integrate discrete model",
+        lambda: integrate(discretize(_msd(), 0.1), [0.0, 1.0], [0, 0]),
+        E.ModelError,
+        "discrete",
+    ),  # fmt: skip
+    (
+        "simulate_discrete n_steps 0",
+        lambda: simulate_discrete(discretize(_msd(), 0.1), 0, [0, 0]),
+        E.InputError,
+        "n_steps:",
+    ),  # fmt: skip
+    (
+        "simulate_discrete continuous model",
+        lambda: simulate_discrete(_msd(), 5, [0, 0]),
+        E.ModelError,
+        "continuous",
+    ),  # fmt: skip
+    # parameter overrides (p= of integrate, ClosedLoop and Monte Carlo all go through Model.p)
+    ("override unknown parameter", lambda: integrate(RB, [0.0, 1.0], Q1, p={"J_xx": 1.0}), E.ModelError, "p:"),
+    ("override wrong length", lambda: RB.p([1.0, 2.0]), E.ModelError, "p:"),
+    ("override non-finite", lambda: RB.p({"J_B_xx": np.nan}), E.NonFiniteError, "J_B_xx"),
+    (
+        "override inertia not positive definite",
+        lambda: integrate(RB, [0.0, 1.0], Q1, p={"J_B_yy": -200.0}),
+        E.InertiaError,
+        "J_B",
+    ),  # fmt: skip
+    (
+        "override inertia triangle inequality",
+        lambda: integrate(RB, [0.0, 1.0], Q1, p={"J_B_zz": 400.0}),
+        E.InertiaError,
+        "J_B",
+    ),  # fmt: skip
+    ("override mass non-positive", lambda: _msd().p({"m": 0.0}), E.InputError, "'m'"),
+    (
+        "override gravitational parameter",
+        lambda: integrate(ORB, [0.0, 1.0], X_ORB, p={"mu": -1.0}),
+        E.InputError,
+        "'mu'",
+    ),  # fmt: skip
+    (
+        "check_parameters negative sigma",
+        lambda: check_parameters("x", ["sigma_gyro"], [-1.0]),
+        E.InputError,
+        "sigma_gyro",
+    ),  # fmt: skip
+    ("with_defaults unknown name", lambda: with_defaults(RB, J_zz=1.0), E.ModelError, "p:"),
+    ("discretize non-positive period", lambda: discretize(_msd(), -0.1), E.ModelError, "T:"),
+    ("Trajectory unknown state", lambda: integrate(RB, [0.0, 1.0], Q1).state("omega"), E.InputError, "name:"),
+    # model building
+    ("Model.build rhs size", lambda: Model.build("bad", x=symbols("a b"), rhs=ca.SX.zeros(3)), E.ModelError, "rhs:"),
+    (
+        "Model.build missing default",
+        lambda: Model.build("bad", x=symbols("a"), p=symbols("k"), rhs=symbols("k")),
+        E.ModelError,
+        "defaults:",
+    ),  # fmt: skip
+    ("symbols invalid identifier", lambda: symbols("a b-c"), E.ModelError, "names:"),
+    # rigid body and wheels
+    (
+        "validate_inertia not symmetric",
+        lambda: validate_inertia([[1.0, 0.1, 0], [0, 1, 0], [0, 0, 1]]),
+        E.InertiaError,
+        "J_B",
+    ),  # fmt: skip
+    ("validate_inertia wrong shape", lambda: validate_inertia(np.eye(2)), E.InertiaError, "J_B"),
+    ("validate_inertia triangle", lambda: validate_inertia([1.0, 1.0, 3.0]), E.InertiaError, "J_B"),
+    (
+        "rigid_body_model wheel axes not unit",
+        lambda: rigid_body_model(n_wheels=3, wheel_axes=2 * np.eye(3)),
+        E.ModelError,
+        "wheel_axes:",
+    ),  # fmt: skip
+    ("rigid_body_model 5 wheels without axes", lambda: rigid_body_model(n_wheels=5), E.ModelError, "wheel_axes:"),
+    (
+        "rigid_body_with_wheels whole inertia",
+        lambda: rigid_body_with_wheels([1.0, 1.0, 3.0], 0.01, n_wheels=3),
+        E.InertiaError,
+        "J_total:",
+    ),  # fmt: skip
+    (
+        "rigid_body_with_wheels rotor inertia <= 0",
+        lambda: rigid_body_with_wheels(np.eye(3) * 10, 0.0, n_wheels=3),
+        E.ModelError,
+        "wheel_inertia:",
+    ),  # fmt: skip
+    (
+        "rigid_body_with_wheels rotor larger than craft",
+        lambda: rigid_body_with_wheels(np.eye(3), 2.0, n_wheels=3),
+        E.InertiaError,
+        "J_total - sum",
+    ),  # fmt: skip
+    (
+        "wheel_momentum wrong size",
+        lambda: wheel_momentum([1.0, 2.0], [0, 0, 0], 0.01, np.eye(3)),
+        E.ModelError,
+        "Omega_w:",
+    ),  # fmt: skip
+    (
+        "override rotor inertia",
+        lambda: rigid_body_with_wheels(np.eye(3) * 10, 0.01, n_wheels=3).p({"J_s_2": -1.0}),
+        E.InputError,
+        "J_s_2",
+    ),  # fmt: skip
+    (
+        "orbital_attitude_model orbit rate",
+        lambda: orbital_attitude_model(orbit_rate=-1e-3),
+        E.ModelError,
+        "orbit_rate:",
+    ),  # fmt: skip
+    # orbits, gravity, drag
+    ("coe_from_rv radial state", lambda: coe_from_rv([7e6, 0, 0], [7e3, 0, 0]), E.InputError, "r_BN_N, v_BN_N:"),
+    ("coe_from_rv zero position", lambda: coe_from_rv([0.0, 0, 0], [0, 7e3, 0]), E.InputError, "r_BN_N:"),
+    ("coe_from_rv non-positive mu", lambda: coe_from_rv([7e6, 0, 0], [0, 7e3, 0], -1.0), E.InputError, "mu:"),
+    ("rv_from_coe negative p", lambda: rv_from_coe([-7e6, 0.0, 0, 0, 0, 0]), E.InputError, "coe:"),
+    ("rv_from_coe negative e", lambda: rv_from_coe([7e6, -0.1, 0, 0, 0, 0]), E.InputError, "coe:"),
+    ("rv_from_coe beyond the asymptote", lambda: rv_from_coe([7e6, 2.0, 0, 0, 0, 3.0]), E.InputError, "coe:"),
+    ("kepler_elliptic e >= 1", lambda: kepler_elliptic(1.0, 1.2), E.InputError, "e:"),
+    ("kepler_elliptic CasADi path e >= 1", lambda: kepler_elliptic(ca.SX.sym("M"), 1.0), E.InputError, "e:"),
+    ("orbit_model degree", lambda: orbit_model(9), E.InputError, "degree:"),
+    ("gravity_acceleration at the centre", lambda: gravity_acceleration(np.zeros(3)), E.InputError, "r_BN_N:"),
+    ("drag_acceleration zero mass", lambda: drag_acceleration([7e6, 0, 0], [0, 7e3, 0], m=0.0), E.InputError, "m:"),
+    (
+        "drag_acceleration negative area",
+        lambda: drag_acceleration([7e6, 0, 0], [0, 7e3, 0], A=-1.0),
+        E.InputError,
+        "A:",
+    ),  # fmt: skip
+    # calendar
+    ("julian_date 31 February", lambda: julian_date(2023, 2, 31), E.InputError, "day:"),
+    ("julian_date 29 February of a common year", lambda: julian_date(1900, 2, 29), E.InputError, "day:"),
+    ("julian_date month 13", lambda: julian_date(2023, 13, 1), E.InputError, "month:"),
+    ("julian_date before the Gregorian calendar", lambda: julian_date(1500, 1, 1), E.InputError, "year:"),
+    # design
+    (
+        "kalman_predictor non-PSD process covariance",
+        lambda: kalman_predictor(A2, np.eye(2), np.eye(2), np.diag([1.0, -1.0]), np.eye(2)),
+        E.DesignError,
+        "Qw:",
+    ),  # fmt: skip
+    (
+        "kalman_predictor non-PD measurement covariance",
+        lambda: kalman_predictor(A2, np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2))),
+        E.DesignError,
+        "Rv:",
+    ),  # fmt: skip
+    (
+        "kalman_predictor Qw shape",
+        lambda: kalman_predictor(A2, np.eye(2), np.eye(2), np.eye(3), np.eye(2)),
+        E.ShapeError,
+        "Qw:",
+    ),  # fmt: skip
+    (
+        "performance_inequality negative frequency",
+        lambda: performance_inequality([-1.0, 1, 2], [(np.ones(3), 1.0)], 1.0),
+        E.InputError,
+        "f:",
+    ),  # fmt: skip
+    (
+        "performance_inequality unsorted grid",
+        lambda: performance_inequality([1.0, 3, 2], [(np.ones(3), 1.0)], 1.0),
+        E.InputError,
+        "f:",
+    ),  # fmt: skip
+    ("frequency grid empty", lambda: check_frequency_grid([]), E.InputError, "f:"),
+    # attitude determination
+    ("wahba_svd parallel directions", lambda: D.wahba_svd(R_PAR, R_PAR), E.ObservabilityError, "v_"),
+    ("quest batch parallel directions", lambda: D.quest(R_PAR[None], R_PAR[None]), E.ObservabilityError, "v_"),
+    ("triad parallel pair", lambda: D.triad(R_PAR, R_PAR), E.ObservabilityError, "v_"),
+    ("wahba weights all zero", lambda: D.wahba_svd(np.eye(3), np.eye(3), [0.0, 0, 0]), E.InputError, "weights:"),
+    ("wahba sigma zero", lambda: D.quest(np.eye(3), np.eye(3), sigma=[0.0, 1e-3, 1e-3]), E.InputError, "sigma:"),
+    ("wahba shape mismatch", lambda: D.esoq2(np.eye(3), np.eye(3)[:2]), E.InputError, "v_"),
+]
+
+
+@pytest.mark.parametrize("call, exc, arg", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_input_is_refused_with_a_typed_error_naming_the_argument(call, exc, arg):
+    with pytest.raises(exc) as info:
+        call()
+    assert issubclass(exc, E.EmcraftError) and issubclass(exc, ValueError | RuntimeError)
+    assert arg in str(info.value), f"message does not name {arg!r}: {info.value}"
+
+
+def test_catalogue_size():
+    assert len({c[0] for c in CASES}) == len(CASES) >= 60
