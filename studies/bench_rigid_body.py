@@ -4,11 +4,20 @@ Three ways of running the same RK4 step (the Model's single CasADi source): a Py
 CasADi step Function, ``mapaccum`` in the CasADi VM, and ``mapaccum`` compiled to C with gcc -O2. Printed
 as steps per second and ratios to the Python loop (same process, same machine state). Target: compiled
 ``mapaccum`` at least 100x the Python loop (about a microsecond per step). All three agree on the final
-state to 1e-12 (relative). Reference: Canuto et al. (2018), Ch 7.3 (the model), issue "Foundation".
+state to 1e-12 (relative).
+
+Long runs: ``integrate(method="rk4", compiled=True, decimate=...)`` streams ``stream_steps`` steps in
+chunks with decimated storage, in a child process whose wall time and peak resident memory are measured
+(``resource.getrusage(RUSAGE_CHILDREN)``). Claim: 1e7 steps in under a minute and under 1 GB.
+Reference: Canuto et al. (2018), Sec 7.3 (the model).
 """
 
 from __future__ import annotations
 
+import json
+import resource
+import subprocess
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,21 +50,54 @@ class Config:
         Steps timed in the Python loop (its rate is per step, so a subset suffices).
     chunk : int
         Steps per ``mapaccum`` call.
+    stream_steps : int
+        Steps of the streamed ``integrate`` run (child process).
+    stream_decimate : int
+        Stored sample every this many steps in that run.
     """
 
     dt: float = 0.1
     duration: float = 86400.0
     python_steps: int = 20_000
     chunk: int = 20_000
+    stream_steps: int = 10_000_000
+    stream_decimate: int = 1000
 
     @classmethod
     def quick(cls) -> Config:
-        """CI variant: 2 h of simulated time, 4000 Python steps."""
-        return cls(duration=7200.0, python_steps=4000, chunk=8000)
+        """CI variant: 2 h of simulated time, 4000 Python steps, 1e6 streamed steps."""
+        return cls(duration=7200.0, python_steps=4000, chunk=8000, stream_steps=1_000_000)
+
+
+_STREAM = """
+import json, sys, time
+import numpy as np
+from emcraft.sim import integrate
+from emcraft.symbolic.rigid_body import rigid_body_model
+n, dec, dt, x0, u = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), json.loads(sys.argv[4]), json.loads(sys.argv[5])
+m = rigid_body_model(np.diag([100.0, 200.0, 300.0]), n_wheels=4)
+integrate(m, np.arange(1001) * dt, x0, u=u, method="rk4", compiled=True)  # compile (cached by content)
+t0 = time.perf_counter()
+tr = integrate(m, np.arange(n + 1) * dt, x0, u=u, method="rk4", compiled=True, decimate=dec)
+print(json.dumps({"wall": time.perf_counter() - t0, "samples": int(tr.t.size), "x_end": list(tr.x[-1])}))
+"""
+
+
+def _stream(cfg, x0, u):
+    """The streamed run in a child process (same interpreter and environment): its wall time and peak RSS
+    (the parent's memory excluded)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    out = subprocess.run(
+        [sys.executable, "-c", _STREAM, str(cfg.stream_steps), str(cfg.stream_decimate), str(cfg.dt),
+         json.dumps(list(map(float, x0))), json.dumps(list(map(float, u)))],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return json.loads(out.stdout.strip().splitlines()[-1]), max(peak_kb, before) / 1024.0
 
 
 def run(cfg: Config) -> StudyResult:
-    """Time the three ways and compare their states."""
+    """Time the three ways and compare their states; then the streamed long run."""
     m = rigid_body_model(np.diag([100.0, 200.0, 300.0]), n_wheels=4)
     step = rk4_map(m, cfg.dt)
     pv = m.p()
@@ -113,7 +155,17 @@ def run(cfg: Config) -> StudyResult:
     res.add("compiled_steps_per_s", 1.0 / t_c, "1/s")
     res.add("simulated_steps", float(n_total), "-")
     res.add("agreement_rel", agree, "-", "max relative difference of the states between the ways")
+    st, peak_mb = _stream(cfg, x0, u)
+    res.add("stream_steps", float(cfg.stream_steps), "-", f"integrate(rk4, compiled, decimate={cfg.stream_decimate})")
+    res.add("stream_wall_s", st["wall"], "s", "child process, after compilation")
+    res.add("stream_us_per_step", st["wall"] / cfg.stream_steps * 1e6, "us")
+    res.add("stream_peak_rss_mb", peak_mb, "MB", "peak resident memory of the child process (interpreter included)")
+    res.add("stream_samples", float(st["samples"]), "-")
     res.data.update(times=[t_py, t_vm, t_c])
+    print(
+        f"bench-rigid-body: {cfg.stream_steps:.0e} streamed RK4 steps in {st['wall']:.2f} s, peak RSS {peak_mb:.0f} MB; "
+        f"compiled mapaccum {res['ratio_compiled_vs_python']:.0f}x the Python loop"
+    )
     return res
 
 
@@ -122,6 +174,15 @@ def check(result: StudyResult) -> list:
     return [
         claim("compiled mapaccum vs Python loop", result["ratio_compiled_vs_python"], ">=", 100.0, "x"),
         claim("states agree between the three ways", result["agreement_rel"], "<=", 1e-12, "-"),
+        claim("streamed run peak memory", result["stream_peak_rss_mb"], "<=", 1024.0, "MB"),
+        claim(
+            "streamed run time scaled to 1e7 steps",
+            result["stream_us_per_step"] * 10.0,
+            "<=",
+            60.0,
+            "s",
+            "wall time per step x 1e7 (the full run streams 1e7 steps)",
+        ),
     ]
 
 

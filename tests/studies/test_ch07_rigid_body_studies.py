@@ -29,3 +29,6 @@ def test_bench_rigid_body_runs(tmp_path):
     m = s["metrics"]
     assert m["agreement_rel"]["value"] <= 1e-12
     assert m["ratio_compiled_vs_python"]["value"] > 0
+    # the streamed long run (child process) stored the decimated samples; its time and memory are reported
+    assert m["stream_samples"]["value"] == m["stream_steps"]["value"] / 1000 + 1
+    assert m["stream_peak_rss_mb"]["value"] > 0
