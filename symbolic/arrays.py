@@ -117,6 +117,16 @@ def numeric_guard(check):
 
     The CasADi path is never checked (symbols have no value); numpy and float calls are, so that a bad
     number raises a typed error naming the argument instead of returning a silent NaN.
+
+    Parameters
+    ----------
+    check : callable
+        Called with the decorated function's arguments; raises a typed error (:mod:`emcraft.symbolic.errors`).
+
+    Returns
+    -------
+    callable
+        The decorator.
     """
 
     def deco(f):
