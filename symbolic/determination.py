@@ -1036,8 +1036,9 @@ wahba_svd = _wahba_method(
     """Wahba's problem by the singular value decomposition of the attitude profile matrix (Markley 1988).
 
     ``B = sum w_i b_i r_i^T = U S V^T``, ``dcm_BN = U diag(1, 1, det U det V) V^T``: the reference solution
-    of the family. numpy: LAPACK batch SVD. CasADi: Jacobi eigen-decomposition of ``B^T B`` with
-    ``CASADI_JACOBI_SWEEPS`` fixed sweeps and ``u_i = B v_i / s_i``. Markley & Crassidis 2014, Sec 5.4.2.
+    of the family. numpy: LAPACK batch SVD. CasADi (also the single numeric call): one-sided Jacobi on ``B``
+    itself (``CASADI_JACOBI_SWEEPS`` fixed sweeps), which keeps the conditioning of ``B`` (the former
+    eigen-decomposition of ``B^T B`` squared it). Markley & Crassidis 2014, Sec 5.4.2.
 """,
 )
 
