@@ -61,3 +61,4 @@ from .random import first_guess_bandwidth, output_psd, white_noise
 from .disturbance_fit import DisturbanceFit, fit_psd, fit_series, log_bins
 from .tuner import TuneResult, tune_spread
 from .emc import NoiseEstimatorStructure, design_dynamic_predictor, noise_estimator_structure
+from .attitude import AttitudeDesign, design_attitude_controller
