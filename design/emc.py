@@ -1579,6 +1579,37 @@ def assemble_controller(
     )
 
 
+def rate_chain_axis_model(T: float, order: int = 2, name: str = "orbital_axis") -> EmbeddedModel:
+    """Embedded model of one angle driven only by a rate disturbance: ``theta' = d_rate``, ``d_rate`` the output
+    of an integrator chain of ``order`` (:func:`integrator_chain`), noise on every state.
+
+    The per-axis model of the orbital quaternion predictor
+    (:func:`emcraft.symbolic.orbital_quaternion.orbital_quaternion_predictor`: the orbital frame's rate is
+    an unknown, slowly varying disturbance). States ``theta, rate_0..rate_{order-1}`` [rad, rad/s, ...].
+
+    Parameters
+    ----------
+    T : float
+        Period [s].
+    order : int
+        Order of the rate chain (2: rate and its drift).
+    name : str
+
+    Canuto et al. (2018), Sec 11.3 and 14.2.
+    """
+    if int(order) != order or order < 1:
+        raise DesignError(f"order: expected an integer >= 1 (order of the rate chain), got {order}")
+    x, w = symbols("theta"), symbols("d_rate")
+    m = Model.build(name, x=x, w=w, rhs=w[0])
+    return embedded_model(
+        m,
+        T,
+        disturbances=[integrator_chain("rate", int(order), T)],
+        into={"d_rate": "rate"},
+        noise=["theta"] + [f"rate_{k}" for k in range(int(order))],
+    )
+
+
 __all__ = [
     "integrator_chain",
     "oscillator",
@@ -1598,4 +1629,5 @@ __all__ = [
     "ReferenceGenerator",
     "design_reference_generator",
     "assemble_controller",
+    "rate_chain_axis_model",
 ]

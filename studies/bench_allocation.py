@@ -39,7 +39,7 @@ from ..symbolic.codegen import compile_function
 from ..symbolic.errors import InfeasibleAllocation
 from ..symbolic.thrusters import box12_layout, wrench_matrix
 from .framework import StudyResult, best_time, claim
-from .goce_data import goce
+from .goce.data import goce
 
 NAME = "bench-allocation"
 CHAPTER = 0

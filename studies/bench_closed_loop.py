@@ -1,6 +1,6 @@
 """Benchmark of the closed-loop engine: stepped vs fused (CasADi VM) vs fused compiled, and campaign scaling.
 
-Scenario (``studies/_attitude_loop.py``): rigid body (150/200/250 kg m^2) + 4 reaction wheels on a pyramid
+Scenario (:mod:`emcraft.studies.wheel_pointing`): rigid body (150/200/250 kg m^2) + 4 reaction wheels on a pyramid
 with saturated, quantised, lagged motors + constant and orbital-harmonic disturbance torque + star
 tracker (5 urad per quaternion component) at 10 Hz + star-tracker-only predictor (3 states per axis) +
 PD law with disturbance rejection, one-step computational delay, over one day (864 000 ticks).
@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from ..sim.montecarlo import CampaignStore, LoopRunner, Normal, UncertaintyClass, run_campaign
-from ._attitude_loop import LoopDesign, attitude_loop, initial_state, pointing_error
 from .framework import StudyResult, best_time, claim
+from .wheel_pointing import LoopDesign, attitude_loop, initial_state, pointing_error
 
 NAME = "bench-closed-loop"
 CHAPTER = 0

@@ -88,11 +88,11 @@ def normal_mode_setup() -> dict:
     Returns
     -------
     dict
-        ``build`` (``goce.build``), ``mission`` (``goce.Config`` with the dropout moved out of the
+        ``build`` (``goce.build``), ``mission`` (``goce.Mission`` with the dropout moved out of the
         window), and the ``simulate`` keyword arguments ``kw`` (``x0``, ``z0`` with ``mode = 4``, ``u0``,
         constant ``ref`` requesting mode 4). Canuto et al. (2018), Ch 12.
     """
-    mission = dataclasses.replace(goce.Config(), dropout=(1e7, 1e7 + 30.0), initial_error_deg=0.01,
+    mission = dataclasses.replace(goce.Mission(), dropout=(1e7, 1e7 + 30.0), initial_error_deg=0.01,
                                   initial_rate_deg_s=(1.15e-3, -5.7e-4, 5.7e-4))  # fmt: skip
     b = goce.build(mission)
     ctrl, orb = b["controller"], b["orb"]

@@ -45,7 +45,7 @@ from ..symbolic.spectral import welch_psd
 from ..symbolic.srp import solar_pressure, srp_force_torque
 from ..symbolic.sun import sun_position
 from .framework import StudyResult, claim, holds
-from .goce_data import goce
+from .goce.data import goce
 
 NAME = "ch04-goce-aero-disturbance"
 CHAPTER = 4

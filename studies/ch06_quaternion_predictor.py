@@ -60,14 +60,14 @@ from ..symbolic.attitude import (
     rotvec_from_quat,
     small_angle_error,
 )
+from ..symbolic.magnetic_plant import orbit_rate
 from ..symbolic.mekf import Mekf, farrenkopf_steady_state
 from ..symbolic.model import Model, symbols
 from ..symbolic.quaternion_predictor import GyroQuaternionPredictor
 from ..symbolic.sensor_errors import DEG, ErrorModel, bias_instability_to_gm, deg_per_hour
 from ..symbolic.sensors import StarTracker
-from ._leo_magnetic import orbit_rate
 from .framework import StudyResult, claim
-from .goce_data import goce
+from .goce.data import goce
 
 NAME = "ch06-quaternion-predictor"
 CHAPTER = 6
@@ -78,7 +78,7 @@ AXES = "xyz"
 
 @dataclass(frozen=True)
 class Config:
-    """Sensors and scenario (GOCE-like proposals of ``studies/data/goce.json``).
+    """Sensors and scenario (GOCE-like proposals of ``studies/goce/data/goce.json``).
 
     Attributes
     ----------

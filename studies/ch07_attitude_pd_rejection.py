@@ -58,14 +58,14 @@ from ..design.sensitivity import closed_loop
 from ..sim.closed_loop import ClosedLoop, Sensor
 from ..sim.plots import save as save_figure
 from ..symbolic.attitude import small_angle_error
+from ..symbolic.attitude_axes import AXES, axis_model, stack_axes, torque_source
 from ..symbolic.controller import Controller
+from ..symbolic.magnetic_plant import orbit_rate
 from ..symbolic.model import augment, discretize, symbols
 from ..symbolic.rigid_body import QUAT_STATES, RATE_STATES, rigid_body_model
 from ..symbolic.sensors import StarTracker
-from ._attitude_axes import AXES, axis_model, stack_axes, torque_source
-from ._leo_magnetic import orbit_rate
 from .framework import StudyResult, claim
-from .goce_data import goce, goce_inertia
+from .goce.data import goce, goce_inertia
 
 NAME = "ch07-attitude-pd-rejection"
 CHAPTER = 7

@@ -42,21 +42,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from ..sim.closed_loop import ClosedLoop, Sensor
 from ..sim.plots import save as save_figure
-from ..symbolic.controller import Controller
-from ..symbolic.magnetic import igrf_dipole
-from ..symbolic.model import symbols
-from ..symbolic.orbits import rv_from_elements
+from ..symbolic.laws import bdot_controller, bdot_gain
+from ..symbolic.laws import magnetic_equator_inclination as xi_m
+from ..symbolic.magnetic_plant import field_environment, magnetic_plant, orbit_rate
 from ..symbolic.rigid_body import RATE_STATES, rigid_body_model
 from ..symbolic.sensors import Magnetometer
-from ..symbolic.wheels import magnetorquer_command
-from ._leo_magnetic import DIPOLE_INPUTS, field_environment, magnetic_plant, orbit_rate
 from .framework import StudyResult, claim
-from .goce_data import goce, goce_inertia
+from .goce.data import goce, goce_inertia
 
 NAME = "ch07-bdot-detumbling"
 CHAPTER = 7
@@ -106,55 +102,6 @@ class Config:
     def quick(cls) -> Config:
         """The same scenario without the (unclaimed) 4 k_opt comparison run."""
         return cls(gain_factors=(0.25,))
-
-
-def xi_m(inc: float, raan: float = 0.0, theta0: float = 0.0, year: float = 2020.0) -> float:
-    """Inclination of the orbit on the geomagnetic equator [rad] at ``t = 0``: angle between the orbit
-    normal and the dipole axis (Avanzini & Giulietti 2012, their ``xi_m``)."""
-    r0, v0 = rv_from_elements(7e6, 0.0, inc, raan, 0.0, 0.0)
-    h = np.cross(r0, v0)
-    h /= np.linalg.norm(h)
-    m_E = igrf_dipole(year)
-    c, s = np.cos(theta0), np.sin(theta0)
-    m_N = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ m_E  # dcm_EN^T m_E
-    axis = -m_N / np.linalg.norm(m_N)
-    return float(np.arccos(np.clip(h @ axis, -1.0, 1.0)))
-
-
-def bdot_gain(n: float, xi: float, J_min: float) -> float:
-    """Avanzini & Giulietti (2012) gain ``k = 2 n (1 + sin xi_m) J_min`` [N m s]."""
-    return float(2.0 * n * (1.0 + np.sin(xi)) * J_min)
-
-
-def bdot_controller(k: float, m_max: float, T: float, name: str = "bdot") -> Controller:
-    """Onboard B-dot law as a :class:`~emcraft.symbolic.controller.Controller`.
-
-    Parameters
-    ----------
-    k : float
-        Gain [N m s].
-    m_max : float
-        Dipole limit per axis [A m^2].
-    T : float
-        Period [s].
-
-    Returns
-    -------
-    Controller
-        State ``b_hat_prev_x..z, primed``; measurement ``b_meas_B_x..z`` [T]; command ``m_B_x..z``
-        [A m^2]; diagnostics ``b_hat_dot_x..z`` [1/s]. The first sample only primes the difference.
-    """
-    t = ca.SX.sym("t")
-    z = symbols("b_hat_prev_x b_hat_prev_y b_hat_prev_z primed")
-    b = symbols("b_meas_B_x b_meas_B_y b_meas_B_z")
-    bh = b / ca.norm_2(b)
-    bdot = (bh - z[0:3]) / T * z[3]
-    tau_des = -k * ca.cross(bdot, bh)
-    m, _, _ = magnetorquer_command(tau_des, b, m_max)
-    return Controller.build(
-        name, t=t, z=z, y_meas=b, ref=None, z_next=ca.vertcat(bh, 1.0), u=m, out=bdot, T=T,
-        z0=np.zeros(4), commands=list(DIPOLE_INPUTS), diagnostics=["b_hat_dot_x", "b_hat_dot_y", "b_hat_dot_z"],
-    )  # fmt: skip
 
 
 def _settle_time(t: np.ndarray, v: np.ndarray, thr: float) -> float:

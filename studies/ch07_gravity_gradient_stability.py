@@ -29,7 +29,7 @@ from ..symbolic.rigid_body import (
     orbital_attitude_model,
 )
 from .framework import StudyResult, claim, holds
-from .goce_data import goce, goce_inertia
+from .goce.data import goce, goce_inertia
 
 NAME = "ch07-gravity-gradient-stability"
 CHAPTER = 7

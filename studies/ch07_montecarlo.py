@@ -1,6 +1,6 @@
 """Monte Carlo campaign of the closed attitude loop over its uncertainty class (Canuto et al. 2018, Ch 7, 14).
 
-Loop (``studies/_attitude_loop.py``): rigid body with 4 reaction wheels (saturated at 0.2 N m, quantised,
+Loop (:mod:`emcraft.studies.wheel_pointing`): rigid body with 4 reaction wheels (saturated at 0.2 N m, quantised,
 lagged), constant + orbital-harmonic + white disturbance torque, star tracker at 10 Hz (5 urad per
 quaternion component), star-tracker-only predictor with disturbance state and PD law with disturbance
 rejection designed on the nominal inertia diag(150, 200, 250) kg m^2, one-step delay.
@@ -27,8 +27,8 @@ import numpy as np
 
 from ..sim.montecarlo import CampaignStore, Custom, LoopRunner, Normal, UncertaintyClass, run_campaign
 from ..sim.spectra import Mask, check_mask
-from ._attitude_loop import LoopDesign, attitude_loop, initial_state, pointing_error
 from .framework import StudyResult, campaign_store, claim, progress_enabled
+from .wheel_pointing import LoopDesign, attitude_loop, initial_state, pointing_error
 
 NAME = "ch07-montecarlo"
 CHAPTER = 7

@@ -3,7 +3,7 @@
 Truth (closed-loop engine :class:`emcraft.sim.closed_loop.ClosedLoop`): the GOCE-like rigid body with four
 reaction wheels on the standard pyramid (:func:`emcraft.symbolic.rigid_body.rigid_body_model`,
 ``n_wheels=4``) on the 255 km, 96.7 deg circular orbit in the IGRF-14 tilted-dipole field, with three
-400 A m^2 torquers (``studies/_leo_magnetic.py``), inertially pointed, under a body-fixed torque
+400 A m^2 torquers (:mod:`emcraft.symbolic.magnetic_plant`), inertially pointed, under a body-fixed torque
 ``tau_d_B = c + a sin(n t + phi)`` (``c = (2, -5, 3) 1e-4 N m``, ``a = (1, 3, 2) 1e-4 N m``: a secular
 momentum build-up of 2.4 N m s per orbit on y without dumping). Sensors: star tracker (2 / 15 arcsec,
 2 Hz), magnetometer (50 nT), wheel tachometers (momentum, 1e-4 N m s).
@@ -48,15 +48,15 @@ from ..sim.closed_loop import ClosedLoop, Sensor, white_noise_sensor
 from ..sim.plots import save as save_figure
 from ..sim.requirements import ape
 from ..symbolic.attitude import small_angle_error
+from ..symbolic.attitude_axes import AXES, axis_model, stack_axes, torque_source
 from ..symbolic.controller import Controller
+from ..symbolic.magnetic_plant import DIPOLE_INPUTS, field_environment, magnetic_plant, orbit_rate
 from ..symbolic.model import augment, symbols
 from ..symbolic.rigid_body import QUAT_STATES, RATE_STATES, rigid_body_model
 from ..symbolic.sensors import Magnetometer, StarTracker
 from ..symbolic.wheels import WheelArray, magnetorquer_command, pyramid_axes
-from ._attitude_axes import AXES, axis_model, stack_axes, torque_source
-from ._leo_magnetic import DIPOLE_INPUTS, field_environment, magnetic_plant, orbit_rate
 from .framework import StudyResult, claim
-from .goce_data import goce, goce_inertia
+from .goce.data import goce, goce_inertia
 
 NAME = "ch07-wheels-magnetic"
 CHAPTER = 7

@@ -33,7 +33,7 @@ from ..sim.plots import save as save_figure
 from ..symbolic.allocation import Allocator
 from ..symbolic.errors import InfeasibleAllocation
 from .framework import StudyResult, claim, holds
-from .goce_data import goce
+from .goce.data import goce
 
 NAME = "ch09-walsh-layout"
 CHAPTER = 9

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..design.emc import design_predictor, embedded_model, integrator_chain
+from ..design.emc import design_predictor, rate_chain_axis_model
 from ..design.poles import spread_geometric
 from ..sim.integrate import integrate, simulate_discrete
 from ..symbolic.attitude import small_angle_error
@@ -37,7 +37,7 @@ from ..symbolic.orbital_quaternion import orbital_quaternion_predictor
 from ..symbolic.orbits import orbit_model, rv_from_elements
 from ..symbolic.sensors import GnssReceiver
 from .framework import StudyResult, claim
-from .goce_data import goce
+from .goce.data import goce
 
 NAME = "ch11-orbital-quaternion"
 CHAPTER = 11
@@ -77,22 +77,6 @@ class Config:
         return cls(orbits=1.0)
 
 
-def axis_embedded_model(T: float):
-    """Per-axis embedded model: angle driven by a double-integrator rate chain, noise on every state.
-
-    Canuto et al. (2018), Ch 11.3 and Ch 14.2.
-    """
-    x, w = symbols("theta"), symbols("d_rate")
-    m = Model.build("orbital_axis", x=x, w=w, rhs=w[0])
-    return embedded_model(
-        m,
-        T,
-        disturbances=[integrator_chain("rate", 2, T)],
-        into={"d_rate": "rate"},
-        noise=["theta", "rate_0", "rate_1"],
-    )
-
-
 def run(cfg: Config) -> StudyResult:
     """Propagate, measure, predict, compare."""
     a = R_EARTH + cfg.altitude_km * 1e3
@@ -112,7 +96,7 @@ def run(cfg: Config) -> StudyResult:
     fixes = GnssReceiver(T=cfg.T).measure(r, v, seed=cfg.seed)
     q_meas = quat_ON_from_rv(fixes[:, :3], fixes[:, 3:])
     # design
-    em = axis_embedded_model(cfg.T)
+    em = rate_chain_axis_model(cfg.T)
     pr = design_predictor(em, f=spread_geometric(cfg.f0, cfg.alpha, 3))
     L = pr.L.ravel()
     ctrl = orbital_quaternion_predictor(L, cfg.T, q_meas[0], [0.0, -n, 0.0])

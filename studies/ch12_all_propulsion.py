@@ -16,7 +16,7 @@ N m/rad (roll / pitch / yaw; + is unstable).
 
 Actuators: two mini ion thrusters along x (each 0.5-10 mN, 6 uN resolution: half the T5 figures, proposal)
 sharing the along-track command, and 8 proportional micro-thrusters (bias 10 uN, maximum 1000 uN, 0.1 uN
-resolution, 0.2 uN/sqrt(Hz) thrust noise: GOCE-like proposals of ``studies/data/goce.json``) on the Walsh
+resolution, 0.2 uN/sqrt(Hz) thrust noise: GOCE-like proposals of ``studies/goce/data/goce.json``) on the Walsh
 layout synthesised by :func:`~emcraft.design.layout.synthesize_walsh_layout` for a requirement box of
 (0.05, 0.45, 0.2) mN and (0.1, 0.3, 0.3) mN m (half-sizes 2.5 / 0.2 / 0.45 m, worst-case thrust 352 uN).
 Sensors: the ch11 accelerometer (three axes, velocity increments at 10 Hz) and one star tracker (2 arcsec cross,
@@ -24,7 +24,7 @@ Sensors: the ch11 accelerometer (three axes, velocity increments at 10 Hz) and o
 quaternion is taken as known on board, from the Ch 11.3 predictor).
 
 Onboard step (:func:`fused_controller`, one CasADi Function, run fused and compiled to C): the ch11 drag-free
-controller along track (imported, :func:`emcraft.studies.ch11_drag_free.design`), the same design for the
+controller along track (imported, :func:`emcraft.studies.goce.dragfree.design`), the same design for the
 cross-track and radial velocities (zero mean drag), and per-axis EMC attitude controllers at the star-tracker
 period 0.5 s (double integrator with the gravity-gradient/aero stiffness + a second-order disturbance chain,
 4 predictor poles spread around 5 / 5 / 4 mHz, 2 control poles around 8 / 8 / 6 mHz; the per-axis torques are
@@ -93,11 +93,11 @@ from ..symbolic.rigid_body import orbital_attitude_model
 from ..symbolic.sensor_errors import ErrorModel
 from ..symbolic.sensors import ARCSEC, StarTracker
 from ..symbolic.spectral import welch_psd, white_noise_sigma
-from .ch11_drag_free import Config as DragFreeConfig
-from .ch11_drag_free import design as drag_free_design
-from .ch11_drag_free import orbit as drag_free_orbit
 from .framework import StudyResult, claim, holds
-from .goce_data import goce, goce_inertia
+from .goce.data import goce, goce_inertia
+from .goce.dragfree import DragFreeConfig
+from .goce.dragfree import design as drag_free_design
+from .goce.dragfree import orbit as drag_free_orbit
 
 NAME = "ch12-all-propulsion"
 CHAPTER = 12
@@ -233,7 +233,7 @@ def all_propulsion_truth(cfg: Config, orb: dict, B: np.ndarray) -> Model:
     ----------
     cfg : Config
     orb : dict
-        :func:`emcraft.studies.ch11_drag_free.orbit` values (``n``, ``drag_mean``).
+        :func:`emcraft.studies.goce.dragfree.orbit` values (``n``, ``drag_mean``).
     B : numpy.ndarray
         ``(6, 8)`` micro-thruster wrench matrix (body axes, about the centre of mass).
 

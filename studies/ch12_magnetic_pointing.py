@@ -76,8 +76,8 @@ from ..symbolic.model import symbols
 from ..symbolic.wheels import magnetic_allocation, magnetorquer_command
 from . import goce
 from .framework import StudyResult, claim, holds
-from .goce_data import goce as goce_value
-from .goce_data import goce_inertia
+from .goce.data import goce as goce_value
+from .goce.data import goce_inertia
 
 NAME = "ch12-magnetic-pointing"
 CHAPTER = 12
@@ -136,13 +136,13 @@ class Config:
     f_ctrl: tuple[float, float, float] = (0.002, 0.001, 0.001)
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     design: str = "lqr"
-    lqr_period: float = goce.Config.lqr_period
-    lqr_theta: tuple[float, float, float] = goce.Config.lqr_theta
-    lqr_omega: tuple[float, float, float] = goce.Config.lqr_omega
-    lqr_dipole: float = goce.Config.lqr_dipole
-    tau_env: tuple[float, float, float] = goce.Config.tau_env
-    tau_env_orb: tuple[float, float, float] = goce.Config.tau_env_orb
-    sigma_mag: float = goce.Config.sigma_mag
+    lqr_period: float = goce.Mission.lqr_period
+    lqr_theta: tuple[float, float, float] = goce.Mission.lqr_theta
+    lqr_omega: tuple[float, float, float] = goce.Mission.lqr_omega
+    lqr_dipole: float = goce.Mission.lqr_dipole
+    tau_env: tuple[float, float, float] = goce.Mission.tau_env
+    tau_env_orb: tuple[float, float, float] = goce.Mission.tau_env_orb
+    sigma_mag: float = goce.Mission.sigma_mag
     ape_bound: float = goce.requirements("magnetic")["ape"]
     rpe_bound: float = goce.requirements("magnetic")["rpe"]
     thruster_arm: float = 2.0
@@ -155,10 +155,10 @@ class Config:
         return cls(orbits=2.0)
 
 
-def _goce_config(cfg: Config) -> goce.Config:
-    """The ``goce`` configuration carrying this study's environment (thin wrapper, goce.py unchanged);
+def _goce_config(cfg: Config) -> goce.Mission:
+    """The ``goce`` configuration carrying this study's environment (thin wrapper, the mission package unchanged);
     the star-tracker dropout is moved past the end of the run."""
-    return goce.Config(
+    return goce.Mission(
         T=cfg.T, m_max=cfg.m_max, tau_env=cfg.tau_env, tau_env_orb=cfg.tau_env_orb, sigma_mag=cfg.sigma_mag,
         t_request_normal=0.0, dropout=(1e9, 1e9 + 1.0),
     )  # fmt: skip
@@ -197,7 +197,7 @@ def axis_designs(cfg: Config) -> list[dict]:
     Reuses :func:`emcraft.studies.goce.axis_designs` (three gain sets per axis): the gain set ``k`` is
     designed at ``(f_pred[k], f_ctrl[k])`` and axis ``k`` takes set ``k``. Canuto et al. (2018), Ch 12.
     """
-    d = goce.axis_designs(goce.Config(T=cfg.T, f_pred=cfg.f_pred, f_ctrl=cfg.f_ctrl))
+    d = goce.axis_designs(goce.Mission(T=cfg.T, f_pred=cfg.f_pred, f_ctrl=cfg.f_ctrl))
     return [d[a][a] for a in range(3)]
 
 

@@ -69,7 +69,7 @@ the engine tags each held fix with its age (``Sensor(age_channel="gnss_age")``: 
 ``(z_goce, z_oq)``) composing (1) ``q_ON_meas = quat_ON_from_rv(r_meas, v_meas)``, (2) the orbital
 quaternion predictor of ``ch11-orbital-quaternion``
 (:func:`~emcraft.symbolic.orbital_quaternion.orbital_quaternion_predictor` with ``fix_period = 1 s``):
-gains by pole placement on ``axis_embedded_model`` at the 1 s fix period (three poles spread by 1.5 around
+gains by pole placement on :func:`emcraft.design.emc.rate_chain_axis_model` at the 1 s fix period (three poles spread by 1.5 around
 3 mHz, ``l = (5.97e-2, 1.13e-3 1/s, 6.70e-6 1/s^2)`` per fix, turned by
 :func:`~emcraft.symbolic.orbital_quaternion.multirate_gains` into the gains of a predictor stepping at
 0.1 s with the same per-fix eigenvalues), the model error formed on a new fix (age 0) against the
@@ -114,7 +114,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..design.emc import design_predictor
+from ..design.emc import design_predictor, rate_chain_axis_model
 from ..design.poles import spread_geometric
 from ..sim.closed_loop import ClosedLoop, Sensor
 from ..sim.requirements import requirement_table
@@ -138,10 +138,9 @@ from ..symbolic.srp import solar_pressure, srp_force_torque
 from ..symbolic.sun import sun_position
 from ..symbolic.wheels import magnetic_torque
 from . import goce
-from .ch11_orbital_quaternion import axis_embedded_model
 from .framework import StudyResult, claim
-from .goce_data import goce as goce_fig
-from .goce_data import goce_inertia
+from .goce.data import goce as goce_fig
+from .goce.data import goce_inertia
 
 NAME = "goce-full-truth"
 CHAPTER = 12
@@ -153,7 +152,7 @@ CLAIM = (
 INPUTS = ("m_B_x", "m_B_y", "m_B_z", "tau_thr_B_x", "tau_thr_B_y", "tau_thr_B_z", "F_act")
 
 
-def acquired_mission(mission: goce.Config) -> goce.Config:
+def acquired_mission(mission: goce.Mission) -> goce.Mission:
     """The ``goce`` scenario (normal-mode duration kept) started after separation and despin: 2 deg from
     the orbital frame at ~1 mdeg/s. Coarse pointing still checks the despin and acquires the Sun-nadir
     frame with the torquers; the mode requests come at 6000 (fine 2), 6300 (DF prep), 6500 s (DF normal).
@@ -169,15 +168,15 @@ class Config:
 
     Attributes
     ----------
-    mission : goce.Config
-        Controller, sensors, mode-request timing (``goce.Config.quick()`` in quick mode).
+    mission : goce.Mission
+        Controller, sensors, mode-request timing (``goce.Mission.quick()`` in quick mode).
     degree : int
         Zonal gravity degree of the orbit (6: J2..J6).
     raan_deg : float or None
         Right ascension of the ascending node [deg]; ``None`` (default): dawn-dusk, the Sun's right
         ascension at the epoch + 90 deg (ascending node at 18 h local time, as ``goce``).
     epoch_jd : float
-        Julian date of the (fixed) Sun position (default ``goce.Config.epoch_jd``, 2009-11-01 0h, GOCE
+        Julian date of the (fixed) Sun position (default ``goce.Mission.epoch_jd``, 2009-11-01 0h, GOCE
         science phase; proposal).
     rho_sigma_rel, rho_corner_Hz : float
         Relative rms and corner frequency of the Gauss-Markov density fluctuation (proposal, as
@@ -207,10 +206,10 @@ class Config:
         ``gnss_`` metrics and claims.
     """
 
-    mission: goce.Config = field(default_factory=lambda: acquired_mission(goce.Config()))
+    mission: goce.Mission = field(default_factory=lambda: acquired_mission(goce.Mission()))
     degree: int = 6
     raan_deg: float | None = None
-    epoch_jd: float = goce.Config.epoch_jd
+    epoch_jd: float = goce.Mission.epoch_jd
     rho_sigma_rel: float = 0.05
     rho_corner_Hz: float = 5e-5
     tau_thr: float = 0.05
@@ -235,7 +234,7 @@ class Config:
     @classmethod
     def quick(cls) -> Config:
         """The ``goce`` quick timing (20 min in drag-free normal)."""
-        return cls(mission=acquired_mission(goce.Config.quick()))
+        return cls(mission=acquired_mission(goce.Mission.quick()))
 
 
 def raan(cfg: Config) -> float:
@@ -412,7 +411,7 @@ def orbital_predictor(cfg: Config) -> tuple[Controller, np.ndarray]:
     """
     T = cfg.mission.T
     Tf = cfg.gnss_fix_period if cfg.gnss_use_age else T
-    pr = design_predictor(axis_embedded_model(Tf), f=spread_geometric(cfg.oq_f0, cfg.oq_alpha, 3))
+    pr = design_predictor(rate_chain_axis_model(Tf), f=spread_geometric(cfg.oq_f0, cfg.oq_alpha, 3))
     L = np.asarray(pr.L, dtype=float).ravel()
     r, v = initial_orbit(cfg)
     n = float(np.linalg.norm(np.cross(r, v)) / np.dot(r, r))

@@ -3,7 +3,7 @@
 
 Every run flies the mission of the ``goce`` study from separation (coarse -> fine 1 -> fine 2 -> drag-free
 preparatory -> drag-free normal, with the early refused request and the 30 s star-tracker dropout; full:
-``goce.Config()`` with at least 90 min (one orbit) of drag-free normal mode; quick: ``goce.Config.quick()``,
+``goce.Mission()`` with at least 90 min (one orbit) of drag-free normal mode; quick: ``goce.Mission.quick()``,
 at least 20 min) with the onboard controller designed on the *nominal* figures, against a truth drawn from
 the uncertainty class:
 
@@ -21,7 +21,7 @@ the uncertainty class:
   scenario's (2.7 deg/s full, 0.7 deg/s quick): every run despins with B-dot, acquires the Sun with the
   torquers, transfers to the orbital frame and goes through fine pointing to drag-free. The acquisition
   time varies (torquers only: 0.5 to over 2 orbits), so the mode sequence runs autonomously
-  (``goce.Config(autonomous=True)``: automatic transitions instead of the time-scheduled requests) and
+  (``goce.Mission(autonomous=True)``: automatic transitions instead of the time-scheduled requests) and
   drag-free normal must be reached by a horizon (28 000 s full, 18 000 s quick); the run lasts the
   horizon plus the scenario's normal duration, the requirements are evaluated from the entry into
   drag-free normal (+100 s) to the end;
@@ -29,7 +29,7 @@ the uncertainty class:
 
 The noise levels enter as truth/sensor *parameters* (a unit-noise scaler in front of the drag driver and
 of the accelerometer noise), so one compiled loop per worker serves every run. Per run the requirement
-margins are computed exactly as in ``goce.run`` (APE and RPE 60 s at 99.7 %, attitude ASD and residual
+margins are computed exactly as in the ``goce`` study (:func:`emcraft.studies.goce.mission_metrics`) (APE and RPE 60 s at 99.7 %, attitude ASD and residual
 acceleration ASD on 5-100 mHz, 100 s after entering drag-free normal) from the 10 Hz fused compiled run,
 inside the worker; the store keeps 1 s summaries and the spectra.
 
@@ -87,8 +87,8 @@ from ..symbolic.rigid_body import inertia_params, validate_inertia
 from ..symbolic.spectral import welch_psd
 from . import goce
 from .framework import StudyResult, claim, holds
-from .goce_data import goce as goce_figure
-from .goce_data import goce_inertia
+from .goce.data import goce as goce_figure
+from .goce.data import goce_inertia
 
 NAME = "goce-montecarlo"
 CHAPTER = 12
@@ -120,7 +120,7 @@ class Config:
     ----------
     n_runs : int
     scenario : {"full", "quick"}
-        ``goce.Config()`` or ``goce.Config.quick()``.
+        ``goce.Mission()`` or ``goce.Mission.quick()``.
     seed : int
         Campaign seed (run ``k`` depends only on ``(seed, k)``).
     workers : int
@@ -181,8 +181,8 @@ class Config:
         return cls(n_runs=8, scenario="quick")
 
 
-def scenario(cfg: Config) -> goce.Config:
-    """The mission scenario of every run: ``goce.Config()`` or ``goce.Config.quick()`` flown from
+def scenario(cfg: Config) -> goce.Mission:
+    """The mission scenario of every run: ``goce.Mission()`` or ``goce.Mission.quick()`` flown from
     separation with the autonomous mode sequence (the acquisition time varies from run to run, so the
     ground's time-scheduled requests are replaced by automatic transitions); drag-free normal must be
     reached by the horizon, the run lasts the horizon plus the scenario's normal duration.
@@ -191,13 +191,13 @@ def scenario(cfg: Config) -> goce.Config:
     """
     if cfg.scenario not in ("full", "quick"):
         raise InputError(f"scenario: expected 'full' or 'quick', got {cfg.scenario!r}")
-    base = goce.Config.quick() if cfg.scenario == "quick" else goce.Config()
+    base = goce.Mission.quick() if cfg.scenario == "quick" else goce.Mission()
     h = cfg.horizon_quick if cfg.scenario == "quick" else cfg.horizon_full
     return dataclasses.replace(base, autonomous=True, t_request_fine2=h, t_request_prep=h, t_request_normal=h)
 
 
 # ---------------------------------------------------------------------- the loop with noise-level parameters
-def campaign_loop(mission: goce.Config) -> dict:
+def campaign_loop(mission: goce.Mission) -> dict:
     """The ``goce`` closed loop with the stochastic-drag and accelerometer noise levels as parameters.
 
     The truth of ``goce.build`` (actuators included) gets a unit-noise scaler in front of its drag driver
@@ -208,7 +208,7 @@ def campaign_loop(mission: goce.Config) -> dict:
 
     Parameters
     ----------
-    mission : goce.Config
+    mission : goce.Mission
 
     Returns
     -------
@@ -308,7 +308,7 @@ def truth_inertia(sample: dict) -> np.ndarray:
     return validate_inertia(J, "truth J_B")
 
 
-def simulate_kwargs(sample: dict, mission: goce.Config, b: dict) -> dict:
+def simulate_kwargs(sample: dict, mission: goce.Mission, b: dict) -> dict:
     """Sample -> ``ClosedLoop.simulate`` keyword arguments of the campaign loop (truth parameters,
     sensor parameters, initial truth and controller states), SI units.
 
@@ -339,7 +339,7 @@ def simulate_kwargs(sample: dict, mission: goce.Config, b: dict) -> dict:
 
 # ---------------------------------------------------------------------- per-run requirements
 def requirement_margins(
-    ds: xr.Dataset, mission: goce.Config, settle: float = 100.0, mass: float = goce_figure("mass_launch")
+    ds: xr.Dataset, mission: goce.Mission, settle: float = 100.0, mass: float = goce_figure("mass_launch")
 ) -> tuple[dict, dict]:
     """:func:`emcraft.studies.goce.mission_metrics` plus ``all_met`` (every requirement of :data:`REQUIREMENTS`).
 

@@ -84,7 +84,7 @@ class StudyInfo:
 
     def config_doc(self) -> str:
         """The summary line of the ``Config`` docstring (empty when it has none)."""
-        cls = _config_class(_tree(self.path))
+        cls = _config_class(_tree(self.path), self.path)
         doc = ast.get_docstring(cls) if cls is not None else None
         return (doc or "").strip().split("\n\n")[0].replace("\n", " ")
 
@@ -205,10 +205,27 @@ def suggest(name: str, known) -> list[str]:
     return close
 
 
-def _config_class(tree: ast.Module) -> ast.ClassDef | None:
+def _config_class(tree: ast.Module, path: Path | None = None, name: str = "Config") -> ast.ClassDef | None:
+    """The ``Config`` class of a study's syntax tree; a ``Config`` imported from a module of the studies
+    package (``from .goce.config import Mission as Config``: the scenario of a mission package) is read
+    from that module's source."""
     for node in tree.body:
-        if isinstance(node, ast.ClassDef) and node.name == "Config":
+        if isinstance(node, ast.ClassDef) and node.name == name:
             return node
+    if path is None:
+        return None
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom) and node.level >= 1 and node.module:
+            for alias in node.names:
+                if (alias.asname or alias.name) != name:
+                    continue
+                base = Path(path).parent
+                for _ in range(node.level - 1):
+                    base = base.parent
+                src = base.joinpath(*node.module.split("."))
+                src = src / "__init__.py" if src.is_dir() else src.with_suffix(".py")
+                if src.is_file() and STUDIES_DIR in src.resolve().parents:
+                    return _config_class(_tree(src), src, alias.name)
     return None
 
 
@@ -292,7 +309,7 @@ def config_fields(path: str | Path) -> list[ConfigField]:
         In declaration order; empty when the module defines no ``Config`` class.
     """
     tree = _tree(Path(path))
-    cls = _config_class(tree)
+    cls = _config_class(tree, Path(path))
     if cls is None:
         return []
     docs = _attribute_docs(ast.get_docstring(cls) or "")

@@ -74,7 +74,7 @@ def drag_free_truth(
     -----
     ``a_ng = (F_thr - D(t)) / m - d_sto``, ``D(t) = D0 (1 + h1 sin(n t) + h2 sin(2 n t + phi2))``,
     ``dF/dt = clip((F_act - F)/tau, -slew, slew)``, ``d d_sto/dt = -d_sto / tau_leak + w``.
-    Canuto et al. (2018), Ch 11.2; GOCE figures in ``studies/data/goce.json``.
+    Canuto et al. (2018), Ch 11.2; GOCE figures in ``studies/goce/data/goce.json``.
     """
     for arg, v in (
         ("mass", mass),

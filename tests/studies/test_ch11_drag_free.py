@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from emcraft.studies.ch11_drag_free import Config, design, orbit
 from emcraft.studies.framework import run_study
+from emcraft.studies.goce.dragfree import DragFreeConfig as Config
+from emcraft.studies.goce.dragfree import design, orbit
 from emcraft.symbolic import ModelError
 from emcraft.symbolic.dragfree import drag_free_truth
 

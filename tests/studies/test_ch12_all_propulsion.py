@@ -5,7 +5,7 @@ import pytest
 
 from emcraft.studies.ch12_all_propulsion import Config, all_propulsion_truth, attitude_errors, design
 from emcraft.studies.framework import run_study
-from emcraft.studies.goce_data import goce_inertia
+from emcraft.studies.goce.data import goce_inertia
 from emcraft.symbolic.rigid_body import gravity_gradient_coefficients
 
 

@@ -51,6 +51,17 @@ def test_quick_mission(tmp_path):
     assert m["flown_asd_acc_ratio"]["value"] < 1.0
     assert m["flown_ape_att_value"]["value"] > 3 * m["ape_att_value"]["value"]  # the cold gas points better
     assert m["flown_c_vs_casadi_rel"]["value"] <= 1e-12
+    # regression on the key numbers of this quick run (seed 12), stored from main at f63e39b (IGRF-14) before
+    # the mission moved into the studies/goce package (the move left every logged array bitwise identical):
+    # mode-entry times to a few 0.1 s ticks, requirement figures to 0.1 % (round-off across library versions)
+    stored = {"t_enter_fine1": 4614.0, "t_despun": 1693.6, "t_enter_df_normal": 7700.1}
+    for k, v in stored.items():
+        assert abs(m[k]["value"] - v) <= 0.5, (k, m[k]["value"], v)
+    stored = {"ape_att_value": 7.847190954407465e-05, "rpe_att_value": 5.670200160818409e-06,
+              "asd_acc_ratio": 0.24762347900515685, "flown_ape_att_value": 0.0009683823096864249,
+              "sun_error_max": 0.0633979797577655}  # fmt: skip
+    for k, v in stored.items():
+        assert abs(m[k]["value"] - v) <= 1e-3 * v, (k, m[k]["value"], v)
     c_dir = tmp_path / "generated_c"
     assert (c_dir / "goce_obc_step_io.h").exists() and (c_dir / "goce_obc_step_harness.c").exists()
     assert "GOCE_OBC_STEP_OUT_U_F_CMD" in (c_dir / "goce_obc_step_io.h").read_text()
@@ -75,7 +86,7 @@ def _meas(ctrl, **kw):
 
 def test_despin_is_b_dot_within_the_dipole_limit():
     """Despinning (mode 1, despun = 0): the dipole opposes the filtered field-direction rate, no cold gas."""
-    cfg = goce.Config.quick()
+    cfg = goce.Mission.quick()
     b = goce.build(cfg)
     ctrl = b["controller"]
     step = _step(ctrl)
@@ -103,7 +114,7 @@ def test_despin_is_b_dot_within_the_dipole_limit():
 
 def test_eclipse_makes_the_coarse_predictor_coast():
     """Without the Sun the gyroless predictor runs open-loop (flag raised): the CESS reading is ignored."""
-    cfg = goce.Config.quick()
+    cfg = goce.Mission.quick()
     ctrl = goce.build(cfg)["controller"]
     step = _step(ctrl)
     z = ctrl.z0.copy()
@@ -128,7 +139,7 @@ def test_sun_geometry_is_dawn_dusk_and_the_shadow_is_cylindrical():
 
     from emcraft.symbolic.constants import R_EARTH
 
-    cfg = goce.Config()
+    cfg = goce.Mission()
     s = goce.sun_direction(cfg.epoch_jd)
     inc = np.deg2rad(96.7)
     h = np.array([0.0, -np.sin(inc), np.cos(inc)])  # orbit normal, node at right ascension 0
@@ -149,8 +160,8 @@ def test_actuation_variant_is_checked_and_the_transfer_time_is_one_yaw_period():
     from emcraft.symbolic.errors import InputError
 
     with pytest.raises(InputError, match="actuation"):
-        goce.Config(actuation="cold_gas")
-    cfg = goce.Config()
+        goce.Mission(actuation="cold_gas")
+    cfg = goce.Mission()
     orb = goce.orbit(cfg)
     A, _ = goce.linear_attitude(orb)
     # yaw: fins 0.02 N m/rad + gravity gradient n^2 (I_y - I_x), over I_z
@@ -158,4 +169,4 @@ def test_actuation_variant_is_checked_and_the_transfer_time_is_one_yaw_period():
     k = 0.02 + orb["n"] ** 2 * (J[1] - J[0])
     assert abs(goce.reference_transfer_time(cfg, orb) - 2 * np.pi * np.sqrt(J[2] / k)) < 1.0  # s
     with pytest.raises(InputError, match="ref_transfer_time"):
-        goce.reference_transfer_time(goce.Config(ref_transfer_time=-1.0), orb)
+        goce.reference_transfer_time(goce.Mission(ref_transfer_time=-1.0), orb)

@@ -1,9 +1,9 @@
-"""goce_data.goce_aero_stiffness: the derived GOCE-like weathervane stiffness and its gravity-gradient context."""
+"""goce.data.goce_aero_stiffness: the derived GOCE-like weathervane stiffness and its gravity-gradient context."""
 
 import numpy as np
 import pytest
 
-from emcraft.studies.goce_data import goce, goce_aero_stiffness, goce_entry, goce_inertia
+from emcraft.studies.goce.data import goce, goce_aero_stiffness, goce_entry, goce_inertia
 
 
 def test_derived_stiffness_values():

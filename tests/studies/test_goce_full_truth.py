@@ -5,7 +5,7 @@ import pytest
 
 from emcraft.studies import goce, goce_full_truth
 from emcraft.studies.framework import run_study
-from emcraft.studies.goce_data import goce_inertia
+from emcraft.studies.goce.data import goce_inertia
 from emcraft.symbolic.aero import aero_force_torque, atmosphere_relative_velocity
 from emcraft.symbolic.atmosphere import altitude, density_exponential
 from emcraft.symbolic.attitude import dcm_from_quat, quat_error, quat_normalize
@@ -113,7 +113,7 @@ def test_orbit_reference_checked():
 
 
 def test_gnss_composed_step_is_the_composition():
-    cfg = goce_full_truth.Config(mission=goce.Config.quick(), orbit_reference="gnss")
+    cfg = goce_full_truth.Config(mission=goce.Mission.quick(), orbit_reference="gnss")
     b = goce_full_truth.build(cfg)
     ctrl, mc, oq = b["controller"], b["mission_controller"], b["orbital_predictor"]
     assert ctrl.step.n_instructions() > 0 and ctrl.states == mc.states + oq.states

@@ -52,7 +52,7 @@ def test_quick_campaign_and_resume(tmp_path):
 
 
 def test_noise_scaled_loop_equals_the_goce_loop_at_scale_one():
-    mission = goce.Config.quick()
+    mission = goce.Mission.quick()
     b = gm.campaign_loop(mission)
     orb, ctrl = b["orb"], b["controller"]
     kw = dict(x0=goce.initial_state(mission, orb), ref=goce.request_schedule(mission), seed=4, mode="stepped",

@@ -1,4 +1,4 @@
-"""The GOCE-like spacecraft figures (``studies/data/goce.json``), each with its source.
+"""The GOCE-like spacecraft figures (``studies/goce/data/goce.json``), each with its source.
 
 Entries marked ``proposal`` are engineering placeholders (docs/REFERENCE.md); studies take them as Config
 defaults that a user can override.
@@ -72,10 +72,10 @@ def goce_aero_stiffness() -> tuple[float, float]:
         About body y and z [N m/rad]: 7.86e-3 and 4.20e-3. The entry ``aero_stiffness_pitch_yaw`` of
         goce.json (0.02, used by the ``goce`` truth and ``ch12-magnetic-pointing``) states the discrepancy.
     """
-    from ..symbolic.aero import aero_stiffness
-    from ..symbolic.atmosphere import density_exponential
-    from ..symbolic.constants import MU_EARTH, R_EARTH
-    from ..symbolic.panels import goce_like_panels
+    from ...symbolic.aero import aero_stiffness
+    from ...symbolic.atmosphere import density_exponential
+    from ...symbolic.constants import MU_EARTH, R_EARTH
+    from ...symbolic.panels import goce_like_panels
 
     h = goce("mean_altitude_km") * 1e3
     speed = float(np.sqrt(MU_EARTH / (R_EARTH + h)))

@@ -1,10 +1,13 @@
-"""Per-axis EMC attitude pieces shared by the Ch 7 studies (private helper of the studies).
+"""Per-axis EMC attitude pieces: the three-axis machinery of a body-axis-decoupled attitude controller.
 
 - :func:`axis_model`: the controllable dynamics of one body axis in acceleration units (the embedded
   model's double integrator, Canuto et al. 2018, Ch 7.6);
 - :func:`stack_axes`: three assembled axis controllers (:func:`emcraft.design.emc.assemble_controller`)
   evaluated on the star-tracker small-angle error inside one onboard step;
 - :func:`torque_source`: the truth constant + orbital-harmonic disturbance torque.
+
+Used by ``ch07-attitude-pd-rejection`` and ``ch07-wheels-magnetic``; a three-axis designer builds on
+:func:`axis_model` (one embedded model per body axis) and :func:`stack_axes` (one onboard step).
 """
 
 from __future__ import annotations
@@ -12,8 +15,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..symbolic.controller import Controller
-from ..symbolic.model import Model, symbols
+from .controller import Controller
+from .errors import ModelError
+from .model import Model, symbols
 
 AXES = "xyz"
 
@@ -51,6 +55,17 @@ def stack_axes(ctrls: list[Controller], t: ca.SX, theta: ca.SX):
     z0 : numpy.ndarray
         Stacked initial state. Canuto et al. (2018), Ch 7.6.
     """
+    if len(ctrls) != 3:
+        raise ModelError(f"ctrls: expected the three axis controllers (x, y, z), got {len(ctrls)}")
+    for a, c in zip(AXES, ctrls):
+        if len(c.measurements) != 1 or len(c.commands) != 1 or len(c.references) != 0:
+            raise ModelError(
+                f"ctrls[{a}]: expected one measurement (theta), one command (alpha) and no reference, got "
+                f"{len(c.measurements)}, {len(c.commands)} and {len(c.references)}; build each axis with "
+                "emcraft.design.emc.assemble_controller on axis_model"
+            )
+    if theta.numel() != 3:
+        raise ModelError(f"theta: expected the 3 small-angle errors, got {theta.numel()} elements")
     zs, zn, us, outs, diag, z0 = [], [], [], [], [], []
     for k, (a, c) in enumerate(zip(AXES, ctrls)):
         z = symbols([f"{n}_{a}" for n in c.states])
@@ -71,3 +86,6 @@ def torque_source(c, a, n: float, phi: float = 0.3) -> Model:
     return Model.build(
         "torque_source", t=t, x=ca.SX(0, 1), rhs=ca.SX(0, 1), y=y, outputs=[f"tau_src_{k}" for k in AXES]
     )
+
+
+__all__ = ["AXES", "axis_model", "stack_axes", "torque_source"]

@@ -1,4 +1,4 @@
-"""A closed attitude loop shared by bench-closed-loop and ch07-montecarlo (private helper of the studies).
+"""A wheel-pointing closed attitude loop: the scenario of ``bench-closed-loop`` and ``ch07-montecarlo``.
 
 Truth: rigid body with 4 reaction wheels on a pyramid (:func:`emcraft.symbolic.rigid_body.rigid_body_model`),
 a disturbance torque ``tau_d_B = c_B + a_B sin(omega_o t) + white`` embedded with
@@ -26,11 +26,11 @@ import casadi as ca
 import numpy as np
 from scipy.signal import place_poles
 
-from ..sim.closed_loop import ClosedLoop, actuator_model, white_noise_sensor
-from ..symbolic.controller import Controller
-from ..symbolic.model import Model, augment, symbols
-from ..symbolic.rigid_body import INERTIA_PARAMS, QUAT_STATES, inertia_params, rigid_body_model
-from ..symbolic.wheels import pyramid_axes
+from ...sim.closed_loop import ClosedLoop, actuator_model, white_noise_sensor
+from ...symbolic.controller import Controller
+from ...symbolic.model import Model, augment, symbols
+from ...symbolic.rigid_body import INERTIA_PARAMS, QUAT_STATES, inertia_params, rigid_body_model
+from ...symbolic.wheels import pyramid_axes
 
 ORBIT_RATE = 2 * np.pi / 5400.0
 """Orbital angular rate of the disturbance harmonic [rad/s] (90 min orbit)."""
@@ -38,7 +38,7 @@ ORBIT_RATE = 2 * np.pi / 5400.0
 
 @dataclass(frozen=True)
 class LoopDesign:
-    """Numbers of the attitude loop (SI units)."""
+    """Numbers of the attitude loop (SI units; Canuto et al. 2018, Sec 7.6)."""
 
     J_B: tuple = (150.0, 200.0, 250.0)
     T: float = 0.1
@@ -67,7 +67,10 @@ def _gains(d: LoopDesign):
 
 
 def attitude_controller(d: LoopDesign) -> Controller:
-    """Star-tracker-only predictor + PD with disturbance rejection + wheel distribution (see module doc)."""
+    """Star-tracker-only predictor + PD with disturbance rejection + wheel distribution (see module doc).
+
+    Canuto et al. (2018), Sec 7.6 and Ch 14.
+    """
     A, L, K = _gains(d)
     T = d.T
     Aw = pyramid_axes(4)
@@ -104,7 +107,7 @@ def attitude_controller(d: LoopDesign) -> Controller:
 
 
 def disturbance_model(d: LoopDesign) -> Model:
-    """Stateless source ``tau_d_B = c_B + a_B sin(omega_o t) + w_B`` [N m] (parameters c, a)."""
+    """Stateless source ``tau_d_B = c_B + a_B sin(omega_o t) + w_B`` [N m] (parameters c, a; Canuto et al. 2018, Ch 4)."""
     t = ca.SX.sym("t")
     w = symbols("w_d_x w_d_y w_d_z")
     p = symbols("c_d_x c_d_y c_d_z a_d_x a_d_y a_d_z")
@@ -130,7 +133,17 @@ def names_of_p():
 
 
 def attitude_loop(d: LoopDesign = LoopDesign(), *, name: str = "attitude_loop") -> ClosedLoop:
-    """The closed loop of the module docstring; truth inertia parameters ``J_B_*`` can be varied per run."""
+    """The closed loop of the module docstring; truth inertia parameters ``J_B_*`` can be varied per run.
+
+    Parameters
+    ----------
+    d : LoopDesign
+    name : str
+
+    Returns
+    -------
+    ClosedLoop
+    """
     body = rigid_body_model(np.diag(d.J_B), n_wheels=4)
     dist = disturbance_model(d)
     plant = augment(body, dist, {f"tau_d_B_{a}": f"tau_d_src_{a}" for a in "xyz"}, name="body_dist")
@@ -160,7 +173,18 @@ def attitude_loop(d: LoopDesign = LoopDesign(), *, name: str = "attitude_loop") 
 
 
 def initial_state(theta0, omega0) -> dict:
-    """Truth initial state from a small rotation vector ``theta0`` [rad] and a body rate [rad/s]."""
+    """Truth initial state from a small rotation vector ``theta0`` [rad] and a body rate [rad/s].
+
+    Parameters
+    ----------
+    theta0, omega0 : array_like
+        Shape ``(3,)``.
+
+    Returns
+    -------
+    dict
+        Initial values by truth state name.
+    """
     th = np.asarray(theta0, dtype=float)
     a = float(np.linalg.norm(th))
     e = th / a if a > 0 else np.zeros(3)
@@ -171,7 +195,13 @@ def initial_state(theta0, omega0) -> dict:
 
 
 def pointing_error(ds) -> np.ndarray:
-    """Attitude error angle ``2 asin(|q_vec|)`` [rad] of the truth over time, shape ``(n,)``."""
+    """Attitude error angle ``2 asin(|q_vec|)`` [rad] of the truth over time, shape ``(n,)``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A run of :func:`attitude_loop`.
+    """
     qv = ds["x"].sel(x_channel=list(QUAT_STATES[1:])).values
     return 2 * np.arcsin(np.clip(np.linalg.norm(qv, axis=1), 0.0, 1.0))
 

@@ -1,6 +1,6 @@
-"""Circular LEO orbit + geomagnetic field + magnetic torquers as one CasADi truth plant (private helper).
+"""Circular LEO orbit + geomagnetic field + magnetic torquers as one CasADi truth plant.
 
-Shared by ``ch07-bdot-detumbling`` and ``ch07-wheels-magnetic``. The orbit is the exact circular Kepler
+Used by ``ch07-bdot-detumbling`` and ``ch07-wheels-magnetic``. The orbit is the exact circular Kepler
 motion ``r_BN_N(t) = a (cos(n t) P + sin(n t) Q)`` with ``P, Q`` the in-plane unit vectors at the
 ascending node (from :func:`emcraft.symbolic.orbits.rv_from_elements`); the Earth-fixed frame is
 ``dcm_EN(theta0 + omega_E t)``; the field in inertial components is
@@ -15,13 +15,14 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..symbolic.attitude import dcm_from_quat
-from ..symbolic.constants import MU_EARTH, OMEGA_EARTH, R_EARTH
-from ..symbolic.magnetic import igrf_field_inertial
-from ..symbolic.model import Model, connect, symbols
-from ..symbolic.orbits import rv_from_elements
-from ..symbolic.rigid_body import QUAT_STATES
-from ..symbolic.wheels import magnetic_torque
+from .attitude import dcm_from_quat
+from .constants import MU_EARTH, OMEGA_EARTH, R_EARTH
+from .errors import InputError
+from .magnetic import igrf_field_inertial
+from .model import Model, connect, symbols
+from .orbits import rv_from_elements
+from .rigid_body import QUAT_STATES
+from .wheels import magnetic_torque
 
 B_N_OUTPUTS = ("b_N_x", "b_N_y", "b_N_z")
 """Truth outputs of the inertial field [T] (the inputs of :meth:`emcraft.symbolic.sensors.Magnetometer.model`)."""
@@ -31,7 +32,7 @@ DIPOLE_INPUTS = ("m_B_x", "m_B_y", "m_B_z")
 
 
 def orbit_rate(alt: float) -> float:
-    """Mean motion ``n = sqrt(mu / a^3)`` [rad/s] of a circular orbit at altitude ``alt`` [m]."""
+    """Mean motion ``n = sqrt(mu / a^3)`` [rad/s] of a circular orbit at altitude ``alt`` [m] (Canuto et al. 2018, Ch 3)."""
     return float(np.sqrt(MU_EARTH / (R_EARTH + alt) ** 3))
 
 
@@ -68,7 +69,7 @@ def field_environment(
     t = ca.SX.sym("t")
     r_N = a * (ca.cos(n * t) * ca.DM(P) + ca.sin(n * t) * ca.DM(Q))
     if field not in ("dipole", "igrf"):
-        raise ValueError(f"field: expected 'dipole' or 'igrf', got {field!r}")
+        raise InputError(f"field: expected 'dipole' (tilted dipole) or 'igrf' (IGRF-14 to degree nmax), got {field!r}")
     # the tilted dipole is the IGRF-14 expansion truncated at degree 1 (equal to dipole_field, tested)
     b_N = igrf_field_inertial(r_N, theta0 + OMEGA_EARTH * t, year, 1 if field == "dipole" else nmax)
     q = symbols([f"q_in_{k}" for k in range(4)])
@@ -108,7 +109,15 @@ def magnetic_plant(body: Model, env: Model, *, name: str = "magnetic_plant") -> 
 
 
 def field_along_orbit(env: Model, t: np.ndarray) -> np.ndarray:
-    """Inertial field ``b_N(t)`` [T], shape ``(n, 3)``, evaluated on the environment's output map."""
+    """Inertial field ``b_N(t)`` [T], shape ``(n, 3)``, evaluated on the environment's output map.
+
+    Parameters
+    ----------
+    env : Model
+        From :func:`field_environment`.
+    t : numpy.ndarray
+        Times [s], shape ``(n,)``.
+    """
     h = env.output.map(t.size)
     U = np.zeros((env.nu, t.size))
     U[0] = 1.0

@@ -1,0 +1,565 @@
+"""Flight software of the GOCE-like mission: per-axis designs, the magnetic-only LQR, the mode manager and the
+onboard step of the five modes (Canuto et al. 2018, Ch 12)."""
+
+from __future__ import annotations
+
+from dataclasses import replace as dataclasses_replace
+
+import casadi as ca
+import numpy as np
+
+from ...design.emc import (
+    assemble_controller,
+    design_control_law,
+    design_predictor,
+    embedded_model,
+    integrator_chain,
+    nominal_plant,
+)
+from ...design.inequalities import delay_uncertainty, parametric_uncertainty, stability_inequality
+from ...design.poles import spread_geometric
+from ...design.sensitivity import frequency_grid, loop_sensitivity
+from ...symbolic import laws
+from ...symbolic.attitude import small_angle_error
+from ...symbolic.constants import DEG
+from ...symbolic.controller import Controller
+from ...symbolic.errors import InputError
+from ...symbolic.laws import magnetic_equator_inclination
+from ...symbolic.model import Model, names_of, symbols
+from ...symbolic.modes import Condition, Mode, ModeManager, mode_flags, select
+from ...symbolic.wheels import magnetic_allocation, magnetorquer_command
+from .config import MODES, TELEMETRY, Mission
+from .data import goce, goce_inertia
+from .dragfree import DragFreeConfig, drag_estimate_states
+from .environment import field_orbital, linear_attitude, orbit
+
+
+# ---------------------------------------------------------------------- design
+def axis_designs(cfg: Mission) -> list[list[dict]]:
+    """Per axis (x, y, z) and per gain set (coarse, fine 1, fine 2): predictor and control law.
+
+    Canuto et al. (2018), Ch 12.
+    """
+    J = np.diag(goce_inertia("launch"))
+    out = []
+    for axis in range(3):
+        x, u, w = symbols("theta omega"), symbols("tau"), symbols("d_tau")
+        m = Model.build(f"axis_{'xyz'[axis]}", x=x, u=u, w=w, rhs=ca.vertcat(x[1], (u[0] + w[0]) / J[axis]),
+                        y=x[0], outputs=["theta_meas"])  # fmt: skip
+        em = embedded_model(m, cfg.T, disturbances=[integrator_chain("dt", 1, cfg.T)], into={"d_tau": "dt"},
+                            noise=["theta", "omega", "dt_0"])  # fmt: skip
+        sets = []
+        for fp, fc in zip(cfg.f_pred, cfg.f_ctrl):
+            pr = design_predictor(em, f=spread_geometric(fp, 1.5, 3))
+            law = design_control_law(em, f=spread_geometric(fc, 1.3, 2))
+            sets.append({"em": em, "predictor": pr, "law": law})
+        out.append(sets)
+    return out
+
+
+def magnetic_lqr_gains(
+    orb: dict,
+    horizon: float,
+    *,
+    period: float,
+    theta: tuple,
+    omega: tuple,
+    dipole: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Time-varying LQR on the predicted field: dipole ``m = -K(t) (theta, omega, d)``.
+
+    Discrete model at ``period`` (ZOH of the small-angle dynamics, :func:`linear_attitude`) with the
+    torque ``m x b_O(t)`` of the predicted field (:func:`field_orbital`), augmented with a constant torque
+    disturbance per axis (the EMC disturbance states, uncontrollable, not weighted); gains by
+    :func:`emcraft.design.lq.time_varying_lqr` over ``horizon`` + one orbit (so that the end effect is
+    gone), cost ``sum theta_i^2/theta_i^2 + omega_i^2/omega_i^2 + |m|^2/dipole^2`` (``omega = 1 rad/s``: rate
+    not weighted). The field is periodic at orbital frequency up to the Earth's rotation, so the gains are
+    a periodic-like schedule uploaded as a time table. Canuto et al. (2018), Ch 12 and Ch 13.
+
+    Parameters
+    ----------
+    orb : dict
+        From :func:`orbit`.
+    horizon : float
+        Time the table must cover [s].
+    period : float
+        Step of the recursion and of the table [s].
+    theta, omega : tuple of float
+        Per-axis cost scales on attitude [rad] and rate [rad/s].
+    dipole : float
+        Cost scale on the dipole [A m^2]. (Defaults of the mission: ``Mission.lqr_*``.)
+
+    Returns
+    -------
+    t_k : numpy.ndarray, (N,)
+        Start times of the gain intervals [s].
+    K : numpy.ndarray, (N, 3, 9)
+        Gains, columns ``theta_x..z, omega_x..z, d_x..z`` [A m^2 per rad, per rad/s, per N m].
+    """
+    from scipy.linalg import expm
+
+    from ...design.lq import time_varying_lqr
+    from ...symbolic.attitude import skew
+
+    A, Bt = linear_attitude(orb)
+    M = np.zeros((9, 9))
+    M[:6, :6], M[:6, 6:] = A, Bt
+    E = expm(M * period)
+    Ad, Bd = E[:6, :6], E[:6, 6:]
+    Aa = np.block([[Ad, Bd], [np.zeros((3, 6)), np.eye(3)]])
+    n_k = int(np.ceil((horizon + 2 * np.pi / orb["n"]) / period))
+    t_k = np.arange(n_k) * period
+    b = field_orbital(orb, t_k + period / 2)
+    Ba = np.array([np.vstack([Bd @ -np.asarray(skew(bk)), np.zeros((3, 3))]) for bk in b])
+    w = list(np.asarray(theta, dtype=float) ** -2) + list(np.asarray(omega, dtype=float) ** -2) + [0.0] * 3
+    K = time_varying_lqr(Aa, Ba, np.diag(w) * period, np.eye(3) * dipole**-2 * period)
+    return t_k, K
+
+
+def magnetic_lqr_command(gains, x_hat, m_max: float, orb: dict):
+    """Dipole of the time-varying LQR from the per-axis predictor states, saturated by scaling.
+
+    Parameters
+    ----------
+    gains : casadi.SX, (27,)
+        The current row of the :func:`magnetic_lqr_gains` table, row-major ``(3, 9)``.
+    x_hat : casadi.SX, (9,)
+        Per-axis predictor states ``(theta, omega, d)`` of x, y, z [rad, rad/s, N m].
+    m_max : float
+        Dipole limit per torquer [A m^2].
+    orb : dict
+        From :func:`orbit` (for the linear model of :func:`linear_attitude`).
+
+    Returns
+    -------
+    (m_cmd (3,), m_raw (3,), s)
+        Saturated (direction kept) and unsaturated dipole [A m^2], and the scale ``s`` in ``(0, 1]``. The per-axis predictors lump stiffness and
+        coupling into ``d_hat``; the LQR model has them in ``A``, so the LQR sees ``d_hat - J A_omega x``
+        (nothing counted twice). Canuto et al. (2018), Ch 12.
+    """
+    Kt = ca.reshape(gains, 9, 3).T
+    A_lin, _ = linear_attitude(orb)
+    x6 = ca.vertcat(x_hat[0::3], x_hat[1::3])
+    d_eff = x_hat[2::3] - ca.mtimes(ca.DM(np.diag(np.diag(goce_inertia("launch"))) @ A_lin[3:6]), x6)
+    m_raw = -ca.mtimes(Kt, ca.vertcat(x6, d_eff))
+    s = ca.fmin(1, m_max / ca.fmax(ca.mmax(ca.fabs(m_raw)), 1e-300))
+    return s * m_raw, m_raw, s
+
+
+def attitude_inequalities(cfg: Mission, designs) -> list[dict]:
+    """Stability inequality of each attitude axis loop in the normal-mode gain set (fine 2).
+
+    Uncertainties: a residual actuation latency ``cfg.latency`` beyond the one-step delay of the design
+    and an inertia (gain) error of ``cfg.inertia_error`` (both proposals).
+
+    Parameters
+    ----------
+    cfg : Mission
+    designs : list
+        From :func:`axis_designs`.
+
+    Returns
+    -------
+    list of dict
+        Per axis: ``sensitivity`` and ``stability`` (``StabilityCheck``). Canuto et al. (2018), Ch 14.6.
+    """
+    out = []
+    f = frequency_grid(cfg.T, 1e-5, 500)
+    unc = [delay_uncertainty(cfg.latency), parametric_uncertainty(cfg.inertia_error)]
+    for axis in range(3):
+        d = designs[axis][2]
+        ctrl = assemble_controller(d["predictor"], d["law"], None, name=f"att_{'xyz'[axis]}")
+        sens = loop_sensitivity(ctrl, nominal_plant(d["em"]), f)
+        out.append({"sensitivity": sens, "stability": stability_inequality(sens, unc)})
+    return out
+
+
+def mode_manager(actuation: str = "hybrid", autonomous: bool = False) -> ModeManager:
+    """The five modes and their entry conditions (telemetry from the mission state predictor).
+
+    Coarse pointing has two phases inside the mode, switched by the logic variable ``despun``: B-dot
+    despin, then Sun-nadir pointing. Fine pointing 1 is entered automatically when the despin is over and
+    the Sun-nadir pointing has settled; fine pointing 2 only when the reference transfer to the orbital
+    frame is complete (``ref_offset = 0``). The attitude-error thresholds of fine 2 and of the drag-free
+    modes are 3 and 1 mrad with the cold-gas thrusters (``actuation="hybrid"``) and 10 and 5 mrad with the
+    torquers only (``"magnetic"``: the magnetic-only APE proposal is 5 mrad). With ``autonomous`` the sequence needs no ground request: fine 2, DF prep and DF normal are entered
+    automatically when their conditions hold, after dwelling 300 s in fine 2 before DF prep (requests are
+    still honoured). Canuto et al. (2018), Ch 12.
+    """
+    e2, e_df = (0.01, 5e-3) if actuation == "magnetic" else (3e-3, 1e-3)
+    dwell = (Condition("t_in_mode", ">=", 300.0, "s"),) if autonomous else ()
+    return ModeManager(
+        [
+            Mode("coarse"),
+            Mode(
+                "fine1",
+                (
+                    Condition("despun", ">=", 1.0),
+                    Condition("t_in_mode", ">=", 600.0, "s"),
+                    Condition("rate_norm", "<", 3e-4, "rad/s"),
+                    Condition("att_err", "<", 0.05, "rad"),
+                    Condition("st_valid", ">=", 1.0),
+                ),
+                ("coarse",),
+                auto=True,
+            ),
+            Mode(
+                "fine2",
+                (
+                    Condition("ref_offset", "<", 1e-9, "rad"),
+                    Condition("att_err", "<", e2, "rad"),
+                    Condition("st_valid", ">=", 1.0),
+                ),
+                ("fine1",),
+                auto=autonomous,
+            ),
+            Mode(
+                "df_prep",
+                (Condition("att_err", "<", e_df, "rad"), Condition("st_valid", ">=", 1.0), *dwell),
+                ("fine2",),
+                auto=autonomous,
+            ),
+            Mode(
+                "df_normal",
+                (
+                    Condition("t_in_mode", ">=", 120.0, "s"),
+                    Condition("att_err", "<", e_df, "rad"),
+                    Condition("df_em", "<", 1e-6, "m/s"),
+                ),
+                ("df_prep",),
+                auto=autonomous,
+            ),
+        ],
+        TELEMETRY,
+    )
+
+
+def bdot_gain(cfg: Mission, orb: dict) -> float:
+    """B-dot gain ``bdot_gain_factor * 2 n (1 + sin xi_m) J_min`` [N m s] (``ch07-bdot-detumbling``).
+
+    Canuto et al. (2018), Ch 7.7; Avanzini & Giulietti, JGCD 35(4) 2012.
+    """
+    xi = magnetic_equator_inclination(goce("inclination_deg") * DEG)
+    return cfg.bdot_gain_factor * laws.bdot_gain(orb["n"], xi, float(np.min(np.diag(goce_inertia("launch")))))
+
+
+def reference_transfer_time(cfg: Mission, orb: dict) -> float:
+    """Duration of the Sun-nadir -> orbital frame reference ramp in fine pointing 1 [s].
+
+    ``cfg.ref_transfer_time``, or one period ``2 pi / omega_yaw`` of the yaw weathervane mode of
+    :func:`linear_attitude` (fins + gravity gradient, ``omega_yaw^2 = -A[5, 2]``): a constant-rate ramp
+    lasting one period of a lightly damped mode leaves it at rest. Canuto et al. (2018), Ch 12.
+    """
+    if cfg.ref_transfer_time is not None:
+        if not np.isfinite(cfg.ref_transfer_time) or cfg.ref_transfer_time <= 0:
+            raise InputError(f"ref_transfer_time: expected a duration > 0 [s] or None, got {cfg.ref_transfer_time}")
+        return float(cfg.ref_transfer_time)
+    A, _ = linear_attitude(orb)
+    w2 = -A[5, 2]
+    if w2 <= 0:
+        raise InputError("ref_transfer_time: the yaw mode is not oscillatory (no weathervane stiffness); set it")
+    return float(2 * np.pi / np.sqrt(w2))
+
+
+def coarse_predictor(cfg: Mission):
+    """Gyroless quaternion predictor of coarse pointing, gains by per-axis asymptotic pole placement.
+
+    The per-axis embedded model of :func:`axis_designs` (double integrator + torque disturbance) placed
+    at ``f_coarse_pred`` (poles spread 1.5x); its static gains ``G L`` per axis become the gains of
+    :class:`emcraft.symbolic.quaternion_predictor.TorqueQuaternionPredictor`. Canuto et al. (2018),
+    Ch 6.5, 12 and 14.3.
+    """
+    from ...symbolic.quaternion_predictor import TorqueQuaternionPredictor
+
+    d = axis_designs(dataclasses_replace(cfg, f_pred=(cfg.f_coarse_pred,) * 3, f_ctrl=cfg.f_ctrl))
+    K = np.array([(d[a][0]["predictor"].em.G @ d[a][0]["predictor"].L).ravel() for a in range(3)])
+    return TorqueQuaternionPredictor(K[:, 0], K[:, 1], K[:, 2], goce_inertia("launch"), cfg.T)
+
+
+#: Reference directions of the Sun-nadir frame S of coarse pointing: the solar wings' normal (-y_B) on the
+#: Sun, +z_B on the nadir projected orthogonal to the Sun line (for a dawn-dusk orbit S is the orbital frame
+#: rotated by the Sun's offset from the orbit normal, 90 deg - beta).
+SUN_NADIR_FRAME = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm: ModeManager) -> Controller:
+    """The whole onboard step: mode logic, switched attitude predictors and laws, torquers, drag-free.
+
+    - Coarse pointing (mode 1), magnetic torquers only: while ``despun = 0`` the B-dot law on the field
+      direction (two first-order filters of time constant ``tau_bdot``, then a one-step difference)
+      despins the spacecraft and the attitude predictors are held at the coarse measurement; ``despun``
+      latches to 1 when the filtered field-direction rate has stayed below ``despin_exit_rate`` for
+      ``despin_calm_time``. Then Sun-nadir pointing: the coarse Earth/Sun sensor's Sun and nadir
+      directions give ``q_BS`` by TRIAD (:func:`emcraft.symbolic.determination.triad`, frame
+      :data:`SUN_NADIR_FRAME`), the per-axis predictors run on ``theta_BS`` with the coarse gains and the
+      torque demand is projected orthogonal to the measured field (no cold gas).
+    - Fine pointing 1 (mode 2): the star tracker's ``theta_BO`` minus a reference offset ``r`` set at the
+      switch to ``theta_BO - theta_hat`` (bumpless: the predictor sees no step) and brought to zero at
+      ``ref_transfer_time``: the reference moves from the Sun-nadir frame to the orbital frame.
+    - Modes 2-5: torquers + cold-gas thrusters (part of the demand along the field), drag-free as before.
+
+    Parameters
+    ----------
+    cfg : Mission
+    orb : dict
+        From :func:`orbit`.
+    designs : list
+        From :func:`axis_designs`.
+    df_ctrl : Controller
+        The ``ch11-drag-free`` controller.
+    mm : ModeManager
+        From :func:`mode_manager`.
+
+    Returns
+    -------
+    Controller
+        ``goce_obc``: measurements ``q_st_0..3`` (star tracker ``q_BO``), ``s_B_x..z_meas``,
+        ``nadir_B_x..z_meas`` (coarse Earth/Sun sensor, B axes), ``B_B_x..z_meas`` [T], ``v_meas`` [m/s],
+        ``st_valid``, ``sun_visible_meas``; references ``mode_request`` (and ``K_0_0..K_2_8``, the
+        current row of the LQR gain table, with ``actuation="magnetic"``); commands ``m_cmd_x..z`` [A m^2], ``tau_cmd_x..z``
+        [N m], ``F_cmd`` [N]. Canuto et al. (2018), Ch 12.
+    """
+    from ...symbolic.determination import triad
+
+    T = cfg.T
+    t = ca.SX.sym("t")
+    mode = symbols("mode")
+    t_in = symbols("t_in_mode")
+    v_off = symbols("v_offset")
+    xh = symbols([f"{v}_hat_{c}" for c in "xyz" for v in ("theta", "omega", "dtau")])
+    tau_prev = symbols("tau_prev_x tau_prev_y tau_prev_z")
+    bf1 = symbols("bf1_x bf1_y bf1_z")
+    bf2 = symbols("bf2_x bf2_y bf2_z")
+    despun = symbols("despun")
+    t_calm = symbols("t_calm")
+    r0 = symbols("r0_x r0_y r0_z")
+    q_hat = symbols("q_BS_hat_0 q_BS_hat_1 q_BS_hat_2 q_BS_hat_3")
+    w_hat = symbols("omega_BS_hat_x omega_BS_hat_y omega_BS_hat_z")
+    d_hat = symbols("d_BS_hat_x d_BS_hat_y d_BS_hat_z")
+    zdf = symbols([f"df_{s}" for s in df_ctrl.states])
+    q_st = symbols([f"q_st_{k}" for k in range(4)])
+    s_m = symbols("s_B_x_meas s_B_y_meas s_B_z_meas")
+    n_m = symbols("nadir_B_x_meas nadir_B_y_meas nadir_B_z_meas")
+    b = symbols("B_B_x_meas B_B_y_meas B_B_z_meas")
+    v_meas = symbols("v_meas")
+    st_valid = symbols("st_valid")
+    sun_ok = symbols("sun_visible_meas")
+    req = symbols("mode_request")
+    magnetic = cfg.actuation == "magnetic"
+    gains = symbols([f"K_{i}_{j}" for i in range(3) for j in range(9)]) if magnetic else ca.SX(0, 1)
+    flags = mode_flags(mode[0], len(MODES))
+    q_ref = ca.DM([1.0, 0.0, 0.0, 0.0])
+    # coarse Earth/Sun sensor: attitude relative to the Sun-nadir frame by TRIAD (Sun first: the anchor)
+    q_BS = triad(ca.horzcat(s_m, n_m).T, ca.DM(SUN_NADIR_FRAME))
+    # reference transfer Sun-nadir -> orbital frame in fine 1: the offset r0 set at the switch, ramped to
+    # zero over the transfer time (t_in_mode counts from the switch)
+    D = reference_transfer_time(cfg, orb)
+    r_off = flags[1] * r0 * ca.fmax(0, 1 - t_in[0] / D)
+    th_st_raw = small_angle_error(q_st, q_ref)
+    th_st = th_st_raw - r_off
+    valid = st_valid[0]
+    # B-dot despin: filtered field direction, one-step difference
+    b_norm = ca.norm_2(b)
+    a_f = T / cfg.tau_bdot
+    bf1_next = bf1 + a_f * (b / b_norm - bf1)
+    bf2_next = bf2 + a_f * (bf1_next - bf2)
+    bdot = (bf2_next - bf2) / T
+    m_bdot = -bdot_gain(cfg, orb) / b_norm * bdot
+    m_bdot = m_bdot * ca.fmin(1, cfg.m_max / ca.fmax(ca.mmax(ca.fabs(m_bdot)), 1e-300))
+    w_field = ca.norm_2(bdot)
+    t_calm_next = ca.if_else(w_field < cfg.despin_exit_rate, t_calm[0] + T, 0.0)
+    despun_next = ca.fmax(despun[0], flags[0] * (t_calm_next >= cfg.despin_calm_time))
+    in_despin = flags[0] * (1 - despun[0])
+    # Sun-nadir pointing: gyroless quaternion predictor (held at the measurement while despinning) and
+    # an inertia-weighted PD on its prediction, no disturbance rejection (passive at any attitude)
+    qp = coarse_predictor(cfg)
+    # without the Sun (eclipse) the measurement is the prediction itself: zero model error, coasting
+    q_BS_m = ca.if_else(sun_ok[0] > 0.5, q_BS, q_hat)
+    qh_n, wh_n, dh_n, e_q = qp.step(q_hat, w_hat, d_hat, tau_prev, q_BS_m)
+    q_BS_c = ca.if_else(ca.dot(q_BS_m, q_hat) < 0, -q_BS_m, q_BS_m)
+    qh_n = in_despin * q_BS_c + (1 - in_despin) * qh_n
+    wh_n, dh_n = (1 - in_despin) * wh_n, (1 - in_despin) * dh_n
+    th_cs = small_angle_error(qh_n, q_ref)
+    wc = 2 * np.pi * cfg.f_coarse_law
+    J_B = np.diag(goce_inertia("launch"))
+    tau_coarse = -ca.DM(J_B) * (wc**2 * th_cs + 2 * wc * wh_n)
+    # in coarse pointing the coarse sensor is read; afterwards the star tracker (coasting when invalid)
+    use_st = 1 - flags[0]
+    th_meas = use_st * th_st
+    gate = use_st * valid  # 0 when the star tracker is the source and it is invalid (or in coarse pointing)
+    gain_set = [0, 1, 2, 2, 2]  # coarse, fine 1, fine 2 (also in the drag-free modes)
+    x_next, tau_des, e_m_all = [], [], []
+    for axis in range(3):
+        xa = xh[3 * axis : 3 * axis + 3]
+        cands, laws = [], []
+        for sset in range(3):
+            pr = designs[axis][sset]["predictor"]
+            y_hat = xa[0]
+            e_m = gate * (th_meas[axis] - y_hat)
+            xn_, _, _, _, _ = pr.step(t, xa, ca.SX(0, 1), tau_prev[axis], y_hat + e_m)
+            cands.append(xn_)
+        xnext_a = select(flags, [cands[gain_set[k]] for k in range(len(MODES))])
+        # in coarse pointing the axis predictor follows the quaternion predictor (warm start of fine 1)
+        xnext_a = flags[0] * ca.vertcat(th_cs[axis], wh_n[axis], dh_n[axis]) + (1 - flags[0]) * xnext_a
+        for sset in range(3):
+            laws.append(designs[axis][sset]["law"].step(xnext_a, ca.DM.zeros(2, 1), ca.DM.zeros(1, 1)))
+        tau_a = select(flags, [laws[gain_set[k]] for k in range(len(MODES))])
+        x_next.append(xnext_a)
+        tau_des.append(tau_a)
+        e_m_all.append(gate * (th_meas[axis] - xa[0]))
+    # science modes (fine 2, drag-free) with torquers only when actuation = "magnetic"
+    sci = (flags[2] + flags[3] + flags[4]) if magnetic else 0
+    tau_fine = ca.vertcat(*tau_des)
+    if magnetic:
+        # as flown: the time-varying LQR dipole on the per-axis predictor states
+        m_lqr, m_raw, _ = magnetic_lqr_command(gains, ca.vertcat(*x_next), cfg.m_max, orb)
+        tau_fine = sci * ca.cross(m_raw, b) + (1 - sci) * tau_fine
+    tau_des = flags[0] * tau_coarse + (1 - flags[0]) * tau_fine
+    # torque distribution: the magnetic torquers give the part of the demand orthogonal to the field,
+    # the cold-gas thrusters the rest (the component along b, and what the dipole limit cuts) - not in
+    # coarse pointing, which is magnetic only; during the despin the dipole is the B-dot law's
+    m_fine, _, _ = magnetorquer_command(tau_des, b, cfg.m_max)
+    if magnetic:
+        m_fine = sci * m_lqr + (1 - sci) * m_fine
+    # coarse: the dipole that best gives the demanded angular acceleration (inertia weighted), so that a
+    # yaw demand does not spin the 16x lighter roll axis
+    m_wls, _, _ = magnetic_allocation(tau_coarse, b, J_B, cfg.m_max)
+    m_cmd = in_despin * m_bdot + (1 - in_despin) * (flags[0] * m_wls + (1 - flags[0]) * m_fine)
+    tau_mag = ca.cross(m_cmd, b)
+    # cold gas: never in coarse pointing; with actuation = "magnetic" only in fine 1 (the acquisition)
+    tau_cmd = (1 - flags[0] - sci) * ca.fmin(ca.fmax(tau_des - tau_mag, -cfg.tau_thr_max), cfg.tau_thr_max)
+    tau_ach = tau_mag + tau_cmd
+    # drag-free: the predictor runs from the start with the applied thrust; the law acts in df_normal
+    # bumpless transfer: the velocity accumulated before drag-free normal is moved into an offset at the
+    # switch, so the law starts from v_hat = 0 instead of commanding the velocity gained so far
+    v_rel = v_meas[0] - v_off[0]
+    zdf_next, F_law, _ = df_ctrl.step(t, zdf, v_rel, ca.SX(0, 1))
+    # before drag-free normal: the nominal thrust, then (preparatory mode) the predicted drag fed forward,
+    # so that the loop closes on a thrust that already matches the drag at any drag level
+    F_nom = orb["drag_mean"]
+    # the predicted drag: the output of the embedded drag model (random walk + orbital harmonic)
+    d_drag = sum(zdf[df_ctrl.states.index(n)] for n in drag_estimate_states(df_ctrl))
+    F_ff = -goce("mass_launch") * d_drag
+    lo_, hi_ = DragFreeConfig().thrust_range
+    F_ff = ca.fmin(ca.fmax(F_ff, lo_), hi_)
+    F_cmd = flags[4] * F_law[0] + flags[3] * F_ff + (1 - flags[3] - flags[4]) * F_nom
+    zdf_next = ca.vertcat(zdf_next[:-1], F_cmd)  # the predictor's u_prev is the command actually sent
+    # drag predictor model error: measured minus predicted accumulated velocity
+    iv = df_ctrl.states.index("v_ng_hat")
+    df_em = ca.fabs(v_rel - zdf[iv])
+    xall = ca.vertcat(*x_next)
+    rate_norm = ca.norm_2(ca.vertcat(xall[1], xall[4], xall[7]))
+    att_err = ca.norm_2(ca.vertcat(xall[0], xall[3], xall[6]))
+    ref_offset = ca.norm_2(r_off)
+    tel = ca.vertcat(rate_norm, att_err, valid, df_em, t_in[0], despun[0], ref_offset)
+    mode_next = mm.next_mode(mode[0], tel, req[0])
+    t_in_next = ca.if_else(mode_next == mode[0], t_in[0] + T, 0.0)
+    # the transfer offset, set at the coarse -> fine 1 switch so that the predictor sees no step
+    to_fine = ca.logic_and(mode_next == 1, mode[0] == 0)
+    r_set = th_st_raw - ca.vertcat(xall[0], xall[3], xall[6])
+    r0_next = ca.if_else(to_fine, r_set, r0)
+    switch = ca.logic_and(mode_next == 4, mode[0] != 4)
+    shift = ca.if_else(switch, zdf_next[iv], 0.0)
+    zdf_next = ca.vertcat(zdf_next[:iv], zdf_next[iv] - shift, zdf_next[iv + 1 :])
+    v_off_next = v_off[0] + shift
+    lo, hi = DragFreeConfig().thrust_range
+    F_sat = ca.logic_or(F_cmd < lo, F_cmd > hi)
+    z = ca.vertcat(mode, t_in, v_off, xh, tau_prev, bf1, bf2, despun, t_calm, r0, q_hat, w_hat, d_hat, zdf)
+    z_next = ca.vertcat(mode_next, t_in_next, v_off_next, xall, tau_ach, bf1_next, bf2_next, despun_next,
+                        t_calm_next, r0_next, qh_n, wh_n, dh_n, zdf_next)  # fmt: skip
+    u = ca.vertcat(m_cmd, tau_cmd, F_cmd)
+    out = ca.vertcat(mode[0], xall, ca.vertcat(*e_m_all), tau_des, tau_ach, use_st * (1 - valid), F_sat, df_em, rate_norm, att_err,
+                     in_despin, w_field, ref_offset, th_cs, 1 - sun_ok[0])  # fmt: skip
+    diag = (["mode_now"] + [f"{n}_next" for n in names_of(xh)] + [f"e_m_{c}" for c in "xyz"]
+            + [f"tau_des_{c}" for c in "xyz"] + [f"tau_ach_{c}" for c in "xyz"]
+            + ["st_coasting", "thrust_saturated", "df_em", "rate_norm_hat", "att_err_hat", "despinning",
+               "field_rate", "ref_offset"] + [f"theta_BS_hat_{c}" for c in "xyz"] + ["sun_coasting"])  # fmt: skip
+    z0 = np.r_[
+        0.0,
+        0.0,
+        0.0,
+        np.zeros(9),
+        np.zeros(3),
+        np.zeros(6),
+        0.0,
+        0.0,
+        np.zeros(3),
+        [1.0, 0, 0, 0],
+        np.zeros(6),
+        df_ctrl.z0,
+    ]
+    return Controller.build(
+        "goce_obc_magnetic" if magnetic else "goce_obc", t=t, z=z,
+        y_meas=ca.vertcat(q_st, s_m, n_m, b, v_meas, st_valid, sun_ok), ref=ca.vertcat(req, gains), z_next=z_next, u=u,
+        out=out, T=T, z0=z0, commands=["m_cmd_x", "m_cmd_y", "m_cmd_z", "tau_cmd_x", "tau_cmd_y", "tau_cmd_z", "F_cmd"], diagnostics=diag,
+    )  # fmt: skip
+
+
+def request_schedule(cfg: Mission):
+    """References by time: index of the requested mode (or -1), and with ``actuation="magnetic"`` the
+    current row of the LQR gain table (:func:`magnetic_lqr_gains` over the run, uploaded by time).
+
+    Canuto et al. (2018), Ch 12.
+    """
+    table = None
+    if cfg.actuation == "magnetic":
+        _, K = magnetic_lqr_gains(orbit(cfg), cfg.duration, period=cfg.lqr_period, theta=cfg.lqr_theta,
+                                  omega=cfg.lqr_omega, dipole=cfg.lqr_dipole)  # fmt: skip
+        table = K.reshape(K.shape[0], 27)
+
+    def request(t: float) -> float:
+        if cfg.t_early_request <= t < cfg.t_early_request + 10:
+            return 4.0  # drag-free normal during coarse pointing: must be refused
+        for t_req, k in ((cfg.t_request_normal, 4), (cfg.t_request_prep, 3), (cfg.t_request_fine2, 2)):
+            if t >= t_req:
+                return float(k)
+        return -1.0
+
+    def ref(t: float) -> np.ndarray:
+        if table is None:
+            return np.array([request(t)])
+        return np.r_[request(t), table[min(int(t // cfg.lqr_period), table.shape[0] - 1)]]
+
+    return ref
+
+
+def initial_controller_state(cfg: Mission, ctrl: Controller) -> np.ndarray:
+    """Controller state at switch-on: the attitude predictor starts from the small-angle error of the
+    initial attitude (overwritten by the coarse measurement while despinning; it matters for runs that
+    start in a later mode, e.g. ``bench-goce``), the field filters from zero.
+
+    Canuto et al. (2018), Ch 12.
+    """
+    z0 = ctrl.z0.copy()
+    a = np.deg2rad(cfg.initial_error_deg)
+    th = 2 * np.sin(a / 2) * np.ones(3) / np.sqrt(3)
+    for i, c in enumerate("xyz"):
+        z0[ctrl.states.index(f"theta_hat_{c}")] = th[i]
+    return z0
+
+
+def io_units(ctrl: Controller) -> dict:
+    """Unit of every I/O signal of the onboard step, for the generated I/O header (Canuto et al. 2018, Ch 12)."""
+    u = {f"q_st_{k}": "-" for k in range(4)}
+    u |= {f"s_B_{c}_meas": "-" for c in "xyz"} | {f"nadir_B_{c}_meas": "-" for c in "xyz"}
+    u |= {f"B_B_{c}_meas": "T" for c in "xyz"} | {"v_meas": "m/s", "st_valid": "-", "mode_request": "-"}
+    u |= {"sun_visible_meas": "-"}
+    u |= {f"m_cmd_{c}": "A m^2" for c in "xyz"} | {f"tau_cmd_{c}": "N m" for c in "xyz"} | {"F_cmd": "N"}
+    col = ["A m^2/rad"] * 3 + ["A m^2 s/rad"] * 3 + ["A m^2/(N m)"] * 3
+    u |= {f"K_{i}_{j}": col[j] for i in range(3) for j in range(9)}
+    return u
+
+
+def io_notes() -> dict:
+    """Frame or meaning of every I/O signal of the onboard step, for the I/O header (Canuto et al. 2018, Ch 12)."""
+    n = {f"q_st_{k}": "star tracker q_BO (B relative to the orbital frame O)" for k in range(4)}
+    n |= {f"s_B_{c}_meas": "coarse Earth/Sun sensor: Sun direction, body axes" for c in "xyz"}
+    n |= {f"nadir_B_{c}_meas": "coarse Earth/Sun sensor: nadir direction, body axes" for c in "xyz"}
+    n |= {"sun_visible_meas": "coarse Earth/Sun sensor sees the Sun (1) or not (0, eclipse)"}
+    n |= {f"B_B_{c}_meas": "magnetometer, body axes" for c in "xyz"}
+    n |= {"v_meas": "accumulated along-track velocity increments", "mode_request": "requested mode index or -1"}
+    n |= {f"m_cmd_{c}": "torquer dipole, body axes" for c in "xyz"} | {"F_cmd": "ion thrust along +x_B"}
+    n |= {f"tau_cmd_{c}": "cold-gas thruster torque, body axes (0 with actuation='magnetic')" for c in "xyz"}
+    n |= {f"K_{i}_{j}": "magnetic-only LQR gain, row i of m = -K (theta, omega, d), current table row"
+          for i in range(3) for j in range(9)}  # fmt: skip
+    return n

@@ -1,0 +1,144 @@
+"""Assembly and flight of the GOCE-like mission: the closed loop, the initial state, one run with its metrics
+and the generated C against the CasADi step (Canuto et al. 2018, Ch 12)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ...sim.closed_loop import ClosedLoop, actuator_model
+from ...sim.requirements import requirement_table
+from ...symbolic.codegen import export_controller, run_harness
+from ...symbolic.controller import Controller
+from ...symbolic.spectral import white_noise_sigma
+from ..framework import StudyResult
+from .config import MODES, Mission, requirements
+from .dragfree import DragFreeConfig
+from .dragfree import design as drag_free_design
+from .environment import orbit, truth
+from .flight import (
+    axis_designs,
+    initial_controller_state,
+    io_notes,
+    io_units,
+    mission_controller,
+    mode_manager,
+    request_schedule,
+)
+from .metrics import METRIC_UNITS, mission_metrics
+from .sensors import sensors
+
+
+def build(cfg: Mission) -> dict:
+    """Design everything and assemble the closed loop.
+
+    Canuto et al. (2018), Ch 12.
+    """
+    orb = orbit(cfg)
+    dcfg = DragFreeConfig(T=cfg.T)
+    df_design = drag_free_design(dcfg, orb)
+    df_ctrl = df_design["controller"]
+    designs = axis_designs(cfg)
+    mm = mode_manager(cfg.actuation, cfg.autonomous)
+    ctrl = mission_controller(cfg, orb, designs, df_ctrl, mm)
+    lo, hi = dcfg.thrust_range
+    act = actuator_model(
+        "obc_actuators",
+        ["m_cmd_x", "m_cmd_y", "m_cmd_z", "tau_cmd_x", "tau_cmd_y", "tau_cmd_z", "F_cmd"],
+        ["m_B_x", "m_B_y", "m_B_z", "tau_thr_B_x", "tau_thr_B_y", "tau_thr_B_z", "F_act"],
+        lower=[-cfg.m_max] * 3 + [-cfg.tau_thr_max] * 3 + [lo],
+        upper=[cfg.m_max] * 3 + [cfg.tau_thr_max] * 3 + [hi],
+        quantum=[0.01] * 3 + [cfg.tau_thr_quantum] * 3 + [dcfg.resolution],
+    )  # fmt: skip
+    S_w = (2 * np.pi * 1e-3 * dcfg.asd_drag_1mHz) ** 2
+    loop = ClosedLoop(truth(cfg, orb), ctrl, sensors(cfg), act, substeps=2,
+                      process_noise={"w_drag": float(white_noise_sigma(S_w, cfg.T))}, name="goce_loop")  # fmt: skip
+    return {"orb": orb, "controller": ctrl, "loop": loop, "actuator": act, "designs": designs, "modes": mm,
+            "df": df_ctrl, "df_design": df_design, "df_cfg": dcfg}  # fmt: skip
+
+
+def initial_state(cfg: Mission, orb: dict) -> dict:
+    """Truth initial state: attitude about (1, 1, 1)/sqrt 3, separation rates, trimmed thrust.
+
+    Canuto et al. (2018), Ch 12.
+    """
+    ax = np.ones(3) / np.sqrt(3)
+    a = np.deg2rad(cfg.initial_error_deg)
+    q = np.r_[np.cos(a / 2), np.sin(a / 2) * ax]
+    x0 = {f"q_BO_{k}": q[k] for k in range(4)}
+    w = np.deg2rad(np.asarray(cfg.initial_rate_deg_s, dtype=float))
+    x0.update({f"omega_BO_B_{c}": w[i] for i, c in enumerate("xyz")})
+    x0.update({"v_ng": 0.0, "F_thr": orb["drag_mean"], "d_sto": 0.0})
+    return x0
+
+
+def fly(cfg: Mission, res: StudyResult, prefix: str, valgrind: bool) -> dict:
+    """One mission run: simulate, requirement metrics, the generated C against the CasADi step.
+
+    Metrics go to ``res`` with ``prefix``; arrays to ``res.data``. Returns :func:`build`'s dict.
+    """
+    b = build(cfg)
+    loop, ctrl, orb = b["loop"], b["controller"], b["orb"]
+    sched = request_schedule(cfg)
+    t0 = time.perf_counter()
+    ds = loop.simulate(cfg.duration, x0=initial_state(cfg, orb), ref=sched, seed=cfg.seed,
+                       z0=initial_controller_state(cfg, ctrl),
+                       mode="fused", compiled=True, u0=[0, 0, 0, 0, 0, 0, orb["drag_mean"]])  # fmt: skip
+    wall_sim = time.perf_counter() - t0
+    t = ds["time"].values
+    mode = ds["out"].sel(out_channel="mode_now").values
+    res.add(f"{prefix}simulated_time", float(t[-1] - t[0]), "s")
+    res.add(f"{prefix}simulation_wall_time", wall_sim, "s", "fused compiled, including code generation")
+    m, arrays = mission_metrics(ds, cfg)
+    for k, v in m.items():
+        res.add(f"{prefix}{k}", v, METRIC_UNITS.get(k, "-"))
+    req = requirements(cfg.actuation)
+    err, sel = arrays["err"], arrays["sel"]
+    res.add(f"{prefix}requirement_table", requirement_table(arrays["requirements"]), "-")
+    entered = {MODES[k]: float(t[np.argmax(mode == k)]) if np.any(mode == k) else np.inf for k in range(5)}
+    for k, v in entered.items():
+        res.add(f"{prefix}t_enter_{k}", v, "s")
+    # generated C on the recorded inputs vs the CasADi step
+    rows = np.column_stack([t, ds["y_meas"].values, np.array([sched(tt) for tt in t])])
+    from tempfile import mkdtemp
+
+    c_dir = Path(mkdtemp(prefix=f"{ctrl.name}_"))
+    ex = export_controller(ctrl, c_dir, units=io_units(ctrl), notes=io_notes())
+    got = run_harness(ex, rows)
+    ref = casadi_replay(ctrl, rows)
+    scale = np.maximum(np.abs(ref), 1e-9)
+    res.add(f"{prefix}c_vs_casadi_rel", float(np.max(np.abs(got - ref) / scale)), "-", f"{rows.shape[0]} steps")
+    if valgrind:
+        vg = run_harness(ex, rows[:2000], valgrind=True)
+        res.add(f"{prefix}valgrind_clean", float(vg.shape[0] == 2000), "bool")
+    res.data.update(t=t, mode=mode, err=err, a_ng=arrays["a_ng"], F=arrays["F"], m=ds["u_applied"].values[:, :3],
+                    req=req, sel=sel, c_dir=c_dir, export=ex, entered=entered, w_norm=arrays["w_norm"], sun_err=arrays["sun_err"],
+                    t_despun=m["t_despun"])  # fmt: skip
+    return b
+
+
+def casadi_replay(ctrl: Controller, rows: np.ndarray) -> np.ndarray:
+    """The CasADi step over the same input rows as the harness: ``t, u, out, z_next`` per row.
+
+    Parameters
+    ----------
+    ctrl : Controller
+    rows : numpy.ndarray
+        Shape ``(n, 1 + ny + nr)``: time, measurements, references (the harness's input rows).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n, 1 + nu + no + nz)``, the layout of :func:`emcraft.symbolic.codegen.run_harness`.
+    """
+    n = rows.shape[0]
+    ny, nr = len(ctrl.measurements), len(ctrl.references)
+    s = [ca.SX.sym(ctrl.step.name_in(k), ctrl.step.sparsity_in(k)) for k in range(4)]
+    zn, u, o = ctrl.step(*s)
+    g = ca.Function("g", [s[1], s[0], s[2], s[3]], [zn, ca.vertcat(u, o, zn)])
+    roll = g.mapaccum("g_roll", n)
+    _, Y = roll(ctrl.z0, ca.DM(rows[:, :1].T), ca.DM(rows[:, 1 : 1 + ny].T), ca.DM(rows[:, 1 + ny : 1 + ny + nr].T))
+    return np.column_stack([rows[:, 0], np.asarray(Y).T])

@@ -1,0 +1,159 @@
+"""Figures of the GOCE-like mission (Canuto et al. 2018, Ch 12)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ...symbolic.spectral import welch_psd
+from ..framework import StudyResult
+
+
+def plot_attitude_errors(ax, t, err, ape_bound: float) -> None:
+    """Per-axis attitude error vs the orbital frame (log scale, mrad) with the APE bound.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    t : numpy.ndarray
+        Time [s], shape ``(n,)``.
+    err : numpy.ndarray
+        Small-angle errors [rad], shape ``(n, 3)``.
+    ape_bound : float
+        APE requirement [rad]. Canuto et al. (2018), Ch 12.
+    """
+    tm = np.asarray(t) / 60
+    for i, c in enumerate("xyz"):
+        ax.semilogy(tm, np.abs(err[:, i]) * 1e3 + 1e-9, lw=0.6, label=f"axis {c}")
+    ax.axhline(ape_bound * 1e3, color="r", ls="--", lw=0.8, label="APE bound")
+    ax.set_ylim(1e-4, 500)
+    ax.set_xlabel("time [min]")
+    ax.set_ylabel("attitude error vs LORF [mrad]")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def plot_acceleration_asd(ax, a_ng, sel, req: dict, label: str, T: float = 0.1) -> None:
+    """Welch ASD of the residual non-gravitational acceleration on ``sel`` with the requirement.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    a_ng : numpy.ndarray
+        Residual acceleration [m/s^2], shape ``(n,)``.
+    sel : numpy.ndarray of bool
+        Samples of the drag-free normal phase.
+    req : dict
+        From :func:`requirements`.
+    label : str
+    T : float
+        Sampling period [s]. Canuto et al. (2018), Ch 11.2.
+    """
+    f, S = welch_psd(a_ng[sel], T, nperseg=min(4000, int(sel.sum())))
+    ax.loglog(f[1:], np.sqrt(S[1:]), label=label)
+    ax.hlines(req["accel_asd"], *req["band"], colors="r", label="requirement")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("ASD [m/s^2/sqrt(Hz)]")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def plot_mission(result: StudyResult, out_dir: Path) -> list[Path]:
+    """Mode timeline, attitude errors, acceleration ASD vs requirement, thrust and dipoles; copy the C.
+
+    Parameters
+    ----------
+    result : StudyResult
+        Of the ``goce`` study (arrays of :func:`emcraft.studies.goce.mission.fly`).
+    out_dir : Path
+
+    Returns
+    -------
+    list of Path
+        The PNG figures (the generated C and ``requirements.txt`` are written next to them).
+    """
+    import shutil
+
+    import matplotlib.pyplot as plt
+
+    d = result.data
+    out_dir = Path(out_dir)
+    fig, axes = plt.subplots(3, 2, figsize=(13, 11))
+    tm = d["t"] / 60
+    ax = axes[0, 0]
+    ax.plot(tm, d["mode"] + 1, drawstyle="steps-post")
+    ax.set_yticks(range(1, 6), ["coarse", "fine 1", "fine 2", "DF prep", "DF normal"])
+    ax.set_xlabel("time [min]")
+    ax.set_title("mode sequence")
+    ax.grid(True, alpha=0.3)
+    plot_attitude_errors(axes[0, 1], d["t"], d["err"], d["req"]["ape"])
+    plot_acceleration_asd(axes[1, 0], d["a_ng"], d["sel"], d["req"], "residual a_ng (drag-free normal)")
+    ax = axes[1, 1]
+    ax.plot(tm, d["F"] * 1e3, label="ion thrust [mN]")
+    ax2 = ax.twinx()
+    ax2.plot(tm, d["m"], lw=0.4, alpha=0.6)
+    ax2.set_ylabel("dipoles [A m^2]")
+    ax.set_xlabel("time [min]")
+    ax.set_ylabel("thrust [mN]")
+    ax.grid(True, alpha=0.3)
+    ax = axes[2, 0]
+    ax.semilogy(tm, np.rad2deg(d["w_norm"]) + 1e-9, lw=0.7)
+    ax.axvline(d["t_despun"] / 60, color="k", ls=":", lw=0.8, label="despin ends")
+    ax.axhline(0.3, color="r", ls="--", lw=0.8, label="0.3 deg/s")
+    ax.set_xlabel("time [min]")
+    ax.set_ylabel("|omega_BO| [deg/s]")
+    ax.set_title("coarse pointing: B-dot despin (torquers only)")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    ax = axes[2, 1]
+    ax.plot(tm, np.rad2deg(d["sun_err"]), lw=0.7)
+    t_f1 = d["entered"]["fine1"] / 60
+    ax.axvline(t_f1, color="k", ls=":", lw=0.8, label="fine pointing 1")
+    ax.axhline(8.0, color="r", ls="--", lw=0.8, label="8 deg")
+    ax.set_ylim(0, 60)
+    ax.set_xlabel("time [min]")
+    ax.set_ylabel("wings' normal from the Sun [deg]")
+    ax.set_title("Sun-nadir pointing, then transfer to the orbital frame")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.suptitle("GOCE-like mission (magnetic torquers + cold-gas thrusters + ion thrusters)")
+    fig.tight_layout()
+    path = out_dir / "goce_mission.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    from ...design.plots import plot_sensitivity
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    plot_sensitivity(d["sens"], labels=["drag-free", "attitude x", "attitude y", "attitude z"], ax=ax,
+                     title="loop sensitivities S and V (normal mode)")  # fmt: skip
+    fig.tight_layout()
+    sv_path = out_dir / "goce_sensitivities.png"
+    fig.savefig(sv_path, dpi=110)
+    plt.close(fig)
+    c_out = out_dir / "generated_c"
+    c_out.mkdir(exist_ok=True)
+    ex = d["export"]
+    for p in (ex.c_file, ex.h_file, ex.io_header, ex.main_c):
+        shutil.copy(p, c_out / p.name)
+    paths = [path, sv_path]
+    text = result["requirement_table"] + "\n"
+    if "flown" in d:
+        fl = d["flown"]
+        fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
+        plot_attitude_errors(axes[0], fl["t"], fl["err"], fl["req"]["ape"])
+        axes[0].set_title("as flown: torquers only in fine 2 and drag-free (APE bound 5 mrad)")
+        ax = axes[1]
+        ax.plot(fl["t"] / 60, fl["m"], lw=0.4)
+        ax.set_xlabel("time [min]")
+        ax.set_ylabel("dipoles [A m^2]")
+        ax.set_title("as flown: torquer dipoles")
+        ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        p_fl = out_dir / "goce_as_flown.png"
+        fig.savefig(p_fl, dpi=110)
+        plt.close(fig)
+        paths.append(p_fl)
+        text += "\nas flown (magnetic torquers + ion thrusters)\n" + result["flown_requirement_table"] + "\n"
+    (out_dir / "requirements.txt").write_text(text)
+    return paths
