@@ -4,13 +4,26 @@ Canuto et al. (2018), Ch 2.8 (frames and time). This is the **one** module that 
 letters used in every name (``r_BN_N``: position of B relative to N, N components; ``dcm_BN`` maps N
 components to B components; ``q_BN`` the attitude of B relative to N):
 
-- **N** inertial: the Geocentric Celestial Reference Frame (GCRF), realised by the J2000 mean equator and
-  equinox (EME2000); the 23 mas frame bias between them is neglected. Origin: the Earth's centre.
-- **E** Earth fixed: the terrestrial frame (ITRF), approximated by ``dcm_EN = R3(ERA)`` (rotation about
-  the N z axis by the Earth rotation angle). **Neglected**: precession-nutation of the pole (the CIP moves
-  about 20 arcsec/yr from the GCRF pole; about 0.15 deg by 2026), polar motion (< 0.5 arcsec), and UT1-UTC
-  if the epoch is given in UTC (< 0.9 s, 13.5 arcsec). Good to ~0.2 deg in 2026: adequate for the
-  magnetic field, the atmosphere, ground tracks and Earth sensors; not for precise orbit determination.
+- **N** inertial: the Geocentric Celestial Reference Frame (GCRF), everywhere in emcraft (ephemerides of
+  :mod:`~emcraft.symbolic.sun`, orbits, attitudes). Origin: the Earth's centre.
+- **E** Earth fixed: the International Terrestrial Reference Frame (ITRF). Three ways to get ``dcm_EN``:
+
+  1. :func:`dcm_EN_iau2006` (numeric, exact to the IERS 2010 conventions): ``W(xp, yp, s') R3(ERA)
+     C(X, Y, s)``, the CIO-based rotation with IAU 2006 precession and IAU 2000A nutation through ERFA
+     (``c2i06a``, ``era00``, ``pom00``), UT1 - UTC and polar motion given or taken from an
+     :class:`~emcraft.symbolic.timescales.EarthOrientation` table. :func:`gcrf_to_itrf`,
+     :func:`itrf_to_gcrf` and their ``_state`` versions use it.
+  2. :func:`dcm_EN_model` (CasADi in the time ``t`` since an epoch, for dynamics and generated code):
+     ``W0 R3(ERA0 + omega_ERA t) C0`` with the precession-nutation ``C0`` and polar motion ``W0`` frozen at
+     the epoch and the Earth rotation exact. It neglects the change of precession-nutation after the
+     epoch (about 0.15 arcsec per day, 20 arcsec per year of precession, nutation terms up to 17
+     arcsec over 18.6 yr), the change of polar motion and of UT1 - UTC after the epoch; measured against
+     ERFA in the tests (< 0.6 arcsec over a day, < 40 arcsec over a year).
+  3. :func:`dcm_EN` ``= R3(theta)`` with ``theta`` the Earth rotation angle (:func:`earth_angle`): the
+     Earth rotation alone, **neglecting precession-nutation entirely** (the CIP has moved about 20
+     arcsec/yr from the GCRF pole since 2000: 0.15-0.17 deg in 2026) and polar motion. Good to ~0.2 deg:
+     adequate for the magnetic field, the atmosphere and Earth sensors of the book's studies, not for
+     ground tracks to better than ~20 km or orbit determination.
 - **O** orbital (local vertical, local horizontal, LVLH) of the spacecraft orbit: ``o3`` nadir
   (``-r/|r|``), ``o2`` opposite the orbital angular momentum (``-h/|h|``, ``h = r x v``), ``o1 = o2 x o3``
   (along the velocity for a circular orbit). Axis order (1 roll / along-track, 2 pitch / negative orbit
@@ -26,20 +39,29 @@ components to B components; ``q_BN`` the attitude of B relative to N):
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
+import erfa
 import numpy as np
 
-from .arrays import as_batch, dual
+from .arrays import as_batch, check_finite, dual, is_casadi
 from .attitude import _guard, quat_from_dcm
 from .constants import OMEGA_EARTH
 from .errors import InputError
 from .euler import elementary_dcm
-from .timescales import earth_rotation_angle, gmst_iau1982
+from .timescales import (
+    SECONDS_PER_DAY,
+    EarthOrientation,
+    earth_rotation_angle,
+    gmst_iau1982,
+    utc_to_tt,
+)
 
 FRAMES = {
-    "N": "inertial: GCRF realised as J2000 mean equator and equinox (EME2000), origin Earth centre",
-    "E": "Earth fixed: ITRF approximated by R3(Earth rotation angle) from N; precession-nutation, polar "
-    "motion neglected",
+    "N": "inertial: Geocentric Celestial Reference Frame (GCRF), origin Earth centre",
+    "E": "Earth fixed: ITRF; dcm_EN_iau2006 (IAU 2006/2000A, ERFA) exact, dcm_EN_model frozen "
+    "precession-nutation, dcm_EN(theta) Earth rotation only",
     "O": "orbital LVLH: o1 = o2 x o3 (along-track), o2 = -h/|h| (negative orbit normal), o3 = -r/|r| (nadir)",
     "H": "Hill / RSW: x radial outward, y along-track, z orbit normal (relative motion, perturbations)",
     "B": "body axes of the spacecraft",
@@ -193,7 +215,8 @@ def dcm_EN(theta):
 
     Returns
     -------
-    Shape ``(3, 3)`` or ``(n, 3, 3)``. Precession-nutation and polar motion neglected (module notes).
+    Shape ``(3, 3)`` or ``(n, 3, 3)``. Precession-nutation and polar motion neglected (0.15-0.17 deg from
+    the ITRF in 2026; module notes): :func:`dcm_EN_iau2006` or :func:`dcm_EN_model` do not neglect them.
     Canuto et al. (2018), Ch 2.8; Vallado (2013), Sec. 3.7.
     """
     return elementary_dcm(theta, 3)
@@ -303,7 +326,208 @@ def ecef_to_eci_state(r_BE_E, v_BE_E, theta, omega: float = OMEGA_EARTH):
     return ca.mtimes(Dt, r_BE_E), ca.mtimes(Dt, v_BE_E + ca.cross(w, r_BE_E))
 
 
+OMEGA_ERA = 2 * math.pi * 1.00273781191135448 / SECONDS_PER_DAY
+"""Rate of the Earth rotation angle [rad/s] (IERS Conventions 2010 eq. 5.15, per UT1 second)."""
+
+
+def _eop(jd_utc, dut1, xp, yp, eop):
+    if eop is None:
+        return check_finite("xp", xp), check_finite("yp", yp), check_finite("dut1", dut1)
+    if not isinstance(eop, EarthOrientation):
+        raise InputError(f"eop: expected an emcraft.symbolic.timescales.EarthOrientation, got {type(eop).__name__}")
+    if np.any(np.asarray(dut1) != 0) or np.any(np.asarray(xp) != 0) or np.any(np.asarray(yp) != 0):
+        raise InputError("eop, dut1/xp/yp: give either an Earth orientation table or the values, not both")
+    return eop.at(jd_utc)
+
+
+def _epoch(name, jd_utc):
+    jd = check_finite(name, jd_utc)
+    if jd.ndim > 1:
+        raise InputError(f"{name}: expected a UTC Julian date, shape () or (n,), got shape {jd.shape}")
+    return jd
+
+
+def _iau2006_parts(jd_utc, dut1, xp, yp, eop):
+    """ERFA pieces of the GCRF -> ITRF rotation: C (GCRS -> CIRS), ERA, W (TIRS -> ITRS)."""
+    jd = _epoch("jd_utc", jd_utc)
+    x, y, du = _eop(jd, dut1, xp, yp, eop)
+    tt = utc_to_tt(jd)
+    C = erfa.c2i06a(tt, 0.0)
+    era = erfa.era00(jd + du / SECONDS_PER_DAY, 0.0)
+    W = erfa.pom00(x, y, erfa.sp00(tt, 0.0))
+    return C, era, W
+
+
+def dcm_EN_iau2006(jd_utc, *, dut1=0.0, xp=0.0, yp=0.0, eop: EarthOrientation | None = None) -> np.ndarray:
+    """GCRF -> ITRF rotation ``dcm_EN = W R3(ERA) C`` (IERS Conventions 2010, CIO based, IAU 2006/2000A).
+
+    Parameters
+    ----------
+    jd_utc : float or array_like
+        UTC Julian date(s) [day], shape ``()`` or ``(n,)``, on or after 1972-01-01 (numeric only).
+    dut1 : float or array_like
+        ``UT1 - UTC`` [s] (IERS Bulletin A; 0 costs up to 13.5 arcsec of Earth rotation).
+    xp, yp : float or array_like
+        Polar motion [rad] (IERS Bulletin A; 0 costs up to ~0.5 arcsec).
+    eop : EarthOrientation, optional
+        Table to interpolate ``dut1, xp, yp`` from instead (then leave those at 0).
+
+    Returns
+    -------
+    dcm_EN : shape ``(3, 3)`` or ``(n, 3, 3)``: ``r_E = dcm_EN @ r_N``.
+
+    Notes
+    -----
+    ERFA (the IAU SOFA routines): ``c2i06a`` (bias-precession-nutation, CIP ``X, Y`` and CIO locator
+    ``s``), ``era00``, ``pom00`` with ``sp00`` (TIO locator); the nutation corrections ``dX, dY`` (< 0.3
+    mas) are neglected. IERS Conventions (2010), eq. 5.1; Canuto et al. (2018), Sec 2.8.
+    """
+    C, era, W = _iau2006_parts(jd_utc, dut1, xp, yp, eop)
+    return np.asarray(erfa.rxr(W, erfa.rxr(elementary_dcm(np.asarray(era), 3), C)))
+
+
+def dcm_EN_model(t, jd_utc0, *, dut1=0.0, xp=0.0, yp=0.0, eop: EarthOrientation | None = None):
+    """``dcm_EN`` at ``t`` seconds after a UTC epoch, CasADi-ready: ``W0 R3(ERA0 + omega_ERA t) C0``.
+
+    Parameters
+    ----------
+    t : float, array_like or casadi
+        Time since the epoch [s] (UTC seconds; a leap second inside the span shifts the angle by 1 s of
+        rotation, 15 arcsec); shape ``()`` or ``(n,)``.
+    jd_utc0 : float
+        UTC Julian date of the epoch [day] (numeric).
+    dut1, xp, yp, eop
+        Earth orientation at the epoch, as in :func:`dcm_EN_iau2006` (held constant).
+
+    Returns
+    -------
+    dcm_EN : casadi ``(3, 3)``, or numpy ``(3, 3)`` / ``(n, 3, 3)``.
+
+    Notes
+    -----
+    The precession-nutation ``C0`` and polar motion ``W0`` are those of the epoch (module notes give
+    what this neglects); the Earth rotation angle is exact (it is linear in UT1). Equal to
+    :func:`dcm_EN_iau2006` at ``t = 0``. Canuto et al. (2018), Sec 2.8.
+    """
+    jd0 = float(_epoch("jd_utc0", jd_utc0))
+    C, era, W = _iau2006_parts(jd0, dut1, xp, yp, eop)
+    theta = float(era) + OMEGA_ERA * (t if is_casadi(t) else check_finite("t", t))
+    if is_casadi(t):
+        return ca.mtimes(ca.DM(W), ca.mtimes(elementary_dcm(theta, 3), ca.DM(C)))
+    return np.einsum("ij,...jk,kl->...il", W, elementary_dcm(theta, 3), C)
+
+
+def gcrf_to_itrf(r_N, jd_utc, **eop) -> np.ndarray:
+    """ITRF components ``r_E = dcm_EN_iau2006(jd_utc) @ r_N`` of a vector given in the GCRF.
+
+    Parameters
+    ----------
+    r_N : array_like
+        ``(3,)`` or ``(n, 3)``, GCRF components (any unit).
+    jd_utc : float or array_like
+        UTC Julian date(s), ``()`` or ``(n,)``.
+    **eop
+        ``dut1``, ``xp``, ``yp`` or ``eop`` of :func:`dcm_EN_iau2006`.
+
+    Returns
+    -------
+    r_E : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 2.8.
+    """
+    r, _ = as_batch("r_N", r_N, (3,))
+    D = dcm_EN_iau2006(jd_utc, **eop)
+    out = np.einsum("...ij,...j->...i", D, r if np.ndim(r_N) == 2 else r[0])
+    return out
+
+
+def itrf_to_gcrf(r_E, jd_utc, **eop) -> np.ndarray:
+    """GCRF components ``r_N = dcm_EN_iau2006(jd_utc)^T @ r_E`` of a vector given in the ITRF.
+
+    Parameters
+    ----------
+    r_E : array_like
+        ``(3,)`` or ``(n, 3)``, ITRF components.
+    jd_utc : float or array_like
+        UTC Julian date(s), ``()`` or ``(n,)``.
+    **eop
+        As :func:`gcrf_to_itrf`.
+
+    Returns
+    -------
+    r_N : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 2.8.
+    """
+    r, _ = as_batch("r_E", r_E, (3,))
+    D = dcm_EN_iau2006(jd_utc, **eop)
+    return np.einsum("...ji,...j->...i", D, r if np.ndim(r_E) == 2 else r[0])
+
+
+def gcrf_to_itrf_state(r_BN_N, v_BN_N, jd_utc, **eop) -> tuple[np.ndarray, np.ndarray]:
+    """ITRF position and velocity: ``r_E = W R C r_N``, ``v_E = W (R C v_N - omega x R C r_N)``.
+
+    Parameters
+    ----------
+    r_BN_N, v_BN_N : array_like
+        ``(3,)`` or ``(n, 3)`` [m], [m/s], GCRF.
+    jd_utc : float or array_like
+        UTC Julian date(s), ``()`` or ``(n,)``.
+    **eop
+        As :func:`gcrf_to_itrf`.
+
+    Returns
+    -------
+    r_BE_E, v_BE_E : shape ``(3,)`` or ``(n, 3)`` each [m], [m/s].
+
+    Notes
+    -----
+    ``omega = (0, 0, omega_ERA (1 + ...))`` about the CIP in the intermediate frame, ``omega_ERA`` the
+    nominal rate (the length-of-day excess, < 3 ms/day, and the rates of precession-nutation and polar
+    motion are neglected: < 2e-9 m/s at LEO). Vallado (2013), Sec. 3.7.1; Canuto et al. (2018), Sec 2.8.
+    """
+    r, _ = as_batch("r_BN_N", r_BN_N, (3,))
+    v, _ = as_batch("v_BN_N", v_BN_N, (3,))
+    C, era, W = _iau2006_parts(jd_utc, eop.get("dut1", 0.0), eop.get("xp", 0.0), eop.get("yp", 0.0), eop.get("eop"))
+    RC = np.einsum("...ij,...jk->...ik", elementary_dcm(np.asarray(era), 3), C)
+    rT = np.einsum("...ij,...j->...i", RC, r)
+    vT = np.einsum("...ij,...j->...i", RC, v) - np.cross([0.0, 0.0, OMEGA_ERA], rT)
+    rE, vE = np.einsum("...ij,...j->...i", W, rT), np.einsum("...ij,...j->...i", W, vT)
+    single = np.ndim(r_BN_N) == 1 and np.ndim(v_BN_N) == 1 and np.ndim(jd_utc) == 0
+    return (rE[0], vE[0]) if single and rE.ndim == 2 else (rE, vE)
+
+
+def itrf_to_gcrf_state(r_BE_E, v_BE_E, jd_utc, **eop) -> tuple[np.ndarray, np.ndarray]:
+    """GCRF position and velocity from ITRF ones (inverse of :func:`gcrf_to_itrf_state`).
+
+    Parameters
+    ----------
+    r_BE_E, v_BE_E : array_like
+        ``(3,)`` or ``(n, 3)`` [m], [m/s], ITRF.
+    jd_utc : float or array_like
+        UTC Julian date(s), ``()`` or ``(n,)``.
+    **eop
+        As :func:`gcrf_to_itrf`.
+
+    Returns
+    -------
+    r_BN_N, v_BN_N : shape ``(3,)`` or ``(n, 3)`` each. Vallado (2013), Sec. 3.7.1; Canuto et al. (2018), Sec 2.8.
+    """
+    r, _ = as_batch("r_BE_E", r_BE_E, (3,))
+    v, _ = as_batch("v_BE_E", v_BE_E, (3,))
+    C, era, W = _iau2006_parts(jd_utc, eop.get("dut1", 0.0), eop.get("xp", 0.0), eop.get("yp", 0.0), eop.get("eop"))
+    RC = np.einsum("...ij,...jk->...ik", elementary_dcm(np.asarray(era), 3), C)
+    rT = np.einsum("...ji,...j->...i", W, r)
+    vT = np.einsum("...ji,...j->...i", W, v) + np.cross([0.0, 0.0, OMEGA_ERA], rT)
+    rN, vN = np.einsum("...ji,...j->...i", RC, rT), np.einsum("...ji,...j->...i", RC, vT)
+    single = np.ndim(r_BE_E) == 1 and np.ndim(v_BE_E) == 1 and np.ndim(jd_utc) == 0
+    return (rN[0], vN[0]) if single and rN.ndim == 2 else (rN, vN)
+
+
 __all__ = [
+    "OMEGA_ERA",
+    "dcm_EN_iau2006",
+    "dcm_EN_model",
+    "gcrf_to_itrf",
+    "itrf_to_gcrf",
+    "gcrf_to_itrf_state",
+    "itrf_to_gcrf_state",
     "FRAMES",
     "dcm_ON_from_rv",
     "quat_ON_from_rv",

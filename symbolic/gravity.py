@@ -1,7 +1,9 @@
 """Gravity: forces and the gravity-gradient torque (Canuto et al. 2018, Ch 4.2).
 
-Frame N is the Earth-centred inertial frame whose z axis is the Earth's rotation (figure) axis (J2000/GCRF
-with precession and nutation neglected, the usual approximation for zonal harmonics). The zonal potential is
+Frame N is the GCRF (:mod:`~emcraft.symbolic.frames`); the zonal harmonics are taken about its z axis, i.e.
+the precession-nutation of the Earth's figure axis is neglected (0.15 deg in 2026, the usual
+approximation for zonal harmonics; rotate with :func:`~emcraft.symbolic.frames.dcm_EN_iau2006` for the true
+axis). The zonal potential is
 
 ``U(r) = mu / r [1 - sum_{n=2}^{N} J_n (R / r)^n P_n(sin phi)]``, ``sin phi = z / r``
 

@@ -14,18 +14,27 @@ Scales:
   Bulletin A data :func:`ut1_from_utc` takes ``dut1 = 0``: at most 0.9 s, i.e. 13.5 arcsec of Earth
   rotation.
 
-Earth rotation: :func:`earth_rotation_angle` (IAU 2000, the angle used by the ECI/ECEF rotation of
-:mod:`emcraft.symbolic.frames`), :func:`gmst_iau1982` (Vallado eq. 3-47) and :func:`gmst_iau2006`
-(IERS Conventions 2010 eq. 5.32). All work on CasADi and numpy (batch on the first axis), except the
-calendar conversions, which are numeric (calendar fields are integers).
+Earth rotation: :func:`earth_rotation_angle` (IAU 2000, the angle of the CIO-based GCRF -> ITRF rotation
+of :mod:`emcraft.symbolic.frames`), :func:`gmst_iau1982` (Vallado eq. 3-47), :func:`gmst_iau2006` (IERS
+Conventions 2010 eq. 5.32) and the apparent sidereal time: :func:`gast_iau2006a` (numeric, ERFA
+``gst06a``: IAU 2006 precession, IAU 2000A nutation) and :func:`gast` (CasADi and numpy: GMST 2006 plus
+an equation of the equinoxes from the ten largest nutation terms; error measured in the tests). All work on CasADi and numpy (batch on the first axis), except the calendar conversions
+and the ERFA-backed functions, which are numeric.
+
+Earth orientation parameters (polar motion ``xp, yp`` and ``UT1 - UTC``): :class:`EarthOrientation`
+holds a table (IERS ``finals2000A`` format, :meth:`EarthOrientation.from_finals2000a`) and interpolates
+it linearly; it is refused outside its span.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from importlib import resources
+from pathlib import Path
 
 import casadi as ca
+import erfa
 import numpy as np
 
 from .arrays import as_batch, check_finite, dual, is_casadi
@@ -418,7 +427,170 @@ def gmst_iau2006(jd_ut1, jd_tt):
     return _mod2pi(earth_rotation_angle(jd_ut1) + poly * math.pi / (180.0 * 3600.0))
 
 
+def gast_iau2006a(jd_ut1, jd_tt):
+    """Greenwich apparent sidereal time, IAU 2006 precession and IAU 2000A nutation (ERFA ``gst06a``).
+
+    Parameters
+    ----------
+    jd_ut1, jd_tt : float or array_like
+        The same epoch in UT1 and in TT [day]; shape ``()`` or ``(n,)`` (numeric only).
+
+    Returns
+    -------
+    Shape ``()`` or ``(n,)`` [rad], in ``[0, 2 pi)``.
+
+    Notes
+    -----
+    IERS Conventions (2010), Sec. 5.5.7 (GAST = ERA - equation of the origins); SOFA ``iauGst06a``.
+    Canuto et al. (2018), Sec 2.8.
+    """
+    u = check_finite("jd_ut1", jd_ut1)
+    t = check_finite("jd_tt", jd_tt)
+    out = erfa.gst06a(u, 0.0, t, 0.0)
+    return float(out) if np.ndim(out) == 0 else np.asarray(out)
+
+
+# The ten largest IAU 2000A luni-solar nutation terms in longitude [arcsec] (IERS Conventions 2010,
+# Table 5.3a; Mathews, Herring & Buffett 2002) and the Delaunay arguments they need (Simon et al. 1994,
+# IERS 2010 eq. 5.43, linear terms).
+_NUT_TERMS = (  # (l, l', F, D, Omega multipliers, sin coefficient in longitude [arcsec])
+    (0, 0, 0, 0, 1, -17.2064161),
+    (0, 0, 2, -2, 2, -1.3170906),
+    (0, 0, 2, 0, 2, -0.2276413),
+    (0, 0, 0, 0, 2, 0.2074554),
+    (0, 1, 0, 0, 0, 0.1475877),
+    (0, 1, 2, -2, 2, -0.0516821),
+    (1, 0, 0, 0, 0, 0.0711159),
+    (0, 0, 2, 0, 1, -0.0387298),
+    (1, 0, 2, 0, 2, -0.0301461),
+    (0, -1, 2, -2, 2, 0.0215829),
+)
+
+
+@dual((), (), out=())
+def gast(jd_ut1, jd_tt):
+    """Greenwich apparent sidereal time, truncated: GMST 2006 + ``dpsi cos(eps_A)`` from ten nutation terms.
+
+    Parameters
+    ----------
+    jd_ut1, jd_tt : float, array_like or casadi
+        The same epoch in UT1 and in TT [day]; shape ``()`` or ``(n,)``.
+
+    Returns
+    -------
+    Shape ``()`` or ``(n,)`` [rad], in ``[0, 2 pi)``.
+
+    Notes
+    -----
+    Keeps the IAU 2006 GMST (:func:`gmst_iau2006`), the ten largest terms of the IAU 2000A nutation in
+    longitude (-17.2064 ... 0.0216 arcsec; IERS Conventions 2010 Table 5.3a) and the mean obliquity
+    ``eps_A = 84381.406 - 46.836769 t`` arcsec; neglects the other 1348 luni-solar and planetary terms
+    and the complementary terms of the equation of the equinoxes. The tests measure it
+    against :func:`gast_iau2006a` (ERFA) over 1990-2030. Canuto et al. (2018), Sec 2.8.
+    """
+    t = (jd_tt - JD_J2000) / DAYS_PER_CENTURY
+    arc = math.pi / (180.0 * 3600.0)
+    l = (485868.249036 + 1717915923.2178 * t) * arc
+    lp = (1287104.79305 + 129596581.0481 * t) * arc
+    F = (335779.526232 + 1739527262.8478 * t) * arc
+    D = (1072260.70369 + 1602961601.2090 * t) * arc
+    Om = (450160.398036 - 6962890.5431 * t) * arc
+    dpsi = -0.0174666 * t * ca.sin(Om)  # the secular part of the 18.6-year term
+    for kl, klp, kF, kD, kO, c in _NUT_TERMS:
+        dpsi = dpsi + c * ca.sin(kl * l + klp * lp + kF * F + kD * D + kO * Om)
+    eps = (84381.406 - 46.836769 * t) * arc
+    return _mod2pi(gmst_iau2006(jd_ut1, jd_tt) + dpsi * arc * ca.cos(eps))
+
+
+ARCSEC_RAD = math.pi / (180.0 * 3600.0)
+"""One arcsecond [rad]."""
+
+
+@dataclass(frozen=True)
+class EarthOrientation:
+    """A table of Earth orientation parameters, linearly interpolated in UTC.
+
+    Parameters
+    ----------
+    mjd_utc : numpy.ndarray, shape ``(n,)``
+        Strictly increasing UTC modified Julian dates of the rows [day].
+    xp, yp : numpy.ndarray, shape ``(n,)``
+        Polar motion: the CIP in the ITRF [arcsec] (IERS sign convention).
+    dut1 : numpy.ndarray, shape ``(n,)``
+        ``UT1 - UTC`` [s].
+
+    Notes
+    -----
+    Interpolation across a leap second is done on ``UT1 - TAI`` (continuous), as the IERS recommends.
+    IERS Conventions (2010), Ch 5 and Sec. 8; IERS Bulletin A. Canuto et al. (2018), Sec 2.8.
+    """
+
+    mjd_utc: np.ndarray
+    xp: np.ndarray
+    yp: np.ndarray
+    dut1: np.ndarray
+
+    def __post_init__(self):
+        arrs = [check_finite(n, getattr(self, n)) for n in ("mjd_utc", "xp", "yp", "dut1")]
+        if any(a.ndim != 1 or a.size != arrs[0].size for a in arrs) or arrs[0].size < 2:
+            raise InputError("mjd_utc, xp, yp, dut1: expected 1-D arrays of one common length >= 2")
+        if np.any(np.diff(arrs[0]) <= 0):
+            raise InputError("mjd_utc: expected strictly increasing dates")
+        if np.any(np.abs(arrs[3]) > 1.0) or np.any(np.abs(arrs[1]) > 2.0) or np.any(np.abs(arrs[2]) > 2.0):
+            raise InputError("dut1, xp, yp: expected |UT1-UTC| < 1 s and |xp|, |yp| < 2 arcsec (units s, arcsec)")
+        for n, a in zip(("mjd_utc", "xp", "yp", "dut1"), arrs):
+            object.__setattr__(self, n, a)
+
+    @classmethod
+    def from_finals2000a(cls, path) -> EarthOrientation:
+        """Read an IERS ``finals2000A`` file (``.all``, ``.data`` or ``.daily``): the Bulletin A columns.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file (fixed columns: MJD 8-15, PM-x 19-27, PM-y 38-46, UT1-UTC 59-68, 1-based).
+
+        Returns
+        -------
+        EarthOrientation
+            Rows with all three values present (measured and predicted).
+        """
+        mjd, xp, yp, du = [], [], [], []
+        for line in Path(path).read_text().splitlines():
+            try:
+                row = float(line[7:15]), float(line[18:27]), float(line[37:46]), float(line[58:68])
+            except ValueError:
+                continue
+            for lst, v in zip((mjd, xp, yp, du), row):
+                lst.append(v)
+        if len(mjd) < 2:
+            raise InputError(f"path: {path} has no finals2000A rows with polar motion and UT1-UTC")
+        return cls(np.asarray(mjd), np.asarray(xp), np.asarray(yp), np.asarray(du))
+
+    def at(self, jd_utc):
+        """``(xp [rad], yp [rad], dut1 [s])`` at UTC Julian date(s) ``jd_utc`` (shape ``()`` or ``(n,)``)."""
+        jd = check_finite("jd_utc", jd_utc)
+        m = jd - MJD_OFFSET
+        lo, hi = self.mjd_utc[0], self.mjd_utc[-1]
+        if np.any(m < lo) or np.any(m > hi):
+            raise InputError(
+                f"jd_utc: the Earth orientation table spans MJD {lo:.1f}-{hi:.1f}, got MJD "
+                f"{float(np.min(m)):.2f}-{float(np.max(m)):.2f}; load a table that covers the epoch"
+            )
+        ut1_tai = self.dut1 - tai_minus_utc(self.mjd_utc + MJD_OFFSET)
+        du = np.interp(m, self.mjd_utc, ut1_tai) + tai_minus_utc(jd)
+        x = np.interp(m, self.mjd_utc, self.xp) * ARCSEC_RAD
+        y = np.interp(m, self.mjd_utc, self.yp) * ARCSEC_RAD
+        if np.ndim(jd) == 0:
+            return float(x), float(y), float(du)
+        return x, y, du
+
+
 __all__ = [
+    "ARCSEC_RAD",
+    "EarthOrientation",
+    "gast",
+    "gast_iau2006a",
     "JD_J2000",
     "MJD_OFFSET",
     "TT_MINUS_TAI",
