@@ -1,12 +1,26 @@
-"""Low-precision Sun position and the Earth's shadow (cylindrical and conical), Ch 4.5.
+"""Sun and Moon positions in the GCRF (frame N), third-body and Earth-radiation forces, the Earth's shadow.
 
-Sun position: the Astronomical Almanac low-precision formulae as given by Vallado (2013), Algorithm 29
-("SUN"): mean longitude ``lambda_M = 280.460 + 36000.771 T``, mean anomaly ``M = 357.5291092 +
-35999.05034 T`` [deg], ecliptic longitude ``lambda = lambda_M + 1.914666471 sin M + 0.019994643 sin 2M``,
-distance ``r = 1.000140612 - 0.016708617 cos M - 0.000139589 cos 2M`` [AU], obliquity ``eps = 23.439291 -
-0.0130042 T`` [deg], with ``T`` Julian centuries of UT1 (TT is as good at this precision) from J2000.0.
-Accuracy about 0.01 deg over 1950-2050 in the mean-of-date equator and equinox (the frame N of this
-module); its offset from J2000/GCRF is the precession since 2000 (about 0.014 deg per year).
+Canuto et al. (2018), Sec 4.5 (environment) and Sec 5.4 (from the n-body to the three-body system).
+
+Ephemerides, all geocentric and geometric (no light time, no aberration: 20 arcsec for the Sun) in the
+GCRF:
+
+- :func:`sun_position_erfa`, :func:`moon_position_erfa` (numeric): ERFA ``epv00`` (VSOP2000-based Earth
+  ephemeris, ~5e-7 AU) and ``moon98`` (Meeus's simplified ELP-2000/82: ~10 arcsec, a few km).
+- :func:`sun_position` (CasADi and numpy, for dynamics): the Astronomical Almanac low-precision formulae
+  of Vallado (2013), Algorithm 29 (mean longitude ``280.460 + 36000.771 T``, mean anomaly ``357.5291092 +
+  35999.05034 T`` deg, two equation-of-centre terms, distance to 1e-5 AU) written in the **J2000
+  ecliptic**: the mean-of-date longitude less the general precession ``1.396971 T`` deg (the frame of
+  Vallado's formulae is mean-of-date: 0.35 deg from the GCRF in 2024), rotated to the equator by the J2000
+  obliquity 23.4392911 deg. The ecliptic motion (47 arcsec/cy) and the 23 mas frame bias are neglected.
+- :func:`moon_position` (CasADi and numpy): the low-precision lunar series of Montenbruck & Gill (2000),
+  Sec. 3.3.2 (eqs. 3.47-3.49; from Brown's theory), J2000 ecliptic -> GCRF likewise.
+
+The accuracies of the CasADi series against ERFA are measured in the tests (1990-2030).
+
+Forces: :func:`third_body_acceleration` (Battin's form of the difference of two point-mass attractions,
+free of the cancellation of the direct form), :func:`earth_radiation_acceleration` (Earth albedo and
+infrared, Knocke, Ries & Tapley 1988).
 
 Shadow functions return the fraction ``nu`` of the solar disc visible from the spacecraft (1 sunlit,
 0 umbra): cylindrical (Vallado 2013, Algorithm 34) and conical with penumbra (Montenbruck & Gill,
@@ -18,9 +32,12 @@ from __future__ import annotations
 import math
 
 import casadi as ca
+import erfa
+import numpy as np
 
-from .arrays import dual
-from .constants import AU, R_EARTH
+from .arrays import check_finite, dual
+from .constants import AU, R_EARTH, SOLAR_FLUX_1AU, SPEED_OF_LIGHT
+from .errors import InputError
 
 R_SUN = 6.957e8
 """Nominal solar radius [m] (IAU 2015 Resolution B3)."""
@@ -31,31 +48,295 @@ J2000_JD = 2451545.0
 _DEG = math.pi / 180.0
 
 
+OBLIQUITY_J2000 = 84381.406 * math.pi / (180.0 * 3600.0)
+"""Mean obliquity of the ecliptic at J2000.0 [rad] (IAU 2006, 84381.406 arcsec)."""
+
+GENERAL_PRECESSION_DEG_PER_CY = 5028.796195 / 3600.0
+"""General precession in longitude [deg per Julian century] (IAU 2006, 5028.796195 arcsec/cy)."""
+
+MOON_RADIUS = 1737.4e3
+"""Mean radius of the Moon [m] (IAU WG on cartographic coordinates 2015)."""
+
+
+def _ecliptic_to_gcrf(lam, beta, r):
+    cb = ca.cos(beta)
+    x, y, z = r * cb * ca.cos(lam), r * cb * ca.sin(lam), r * ca.sin(beta)
+    ce, se = math.cos(OBLIQUITY_J2000), math.sin(OBLIQUITY_J2000)
+    return ca.vertcat(x, ce * y - se * z, se * y + ce * z)
+
+
 @dual((), out=(3,))
 def sun_position(jd):
-    """Geocentric position of the Sun, mean-of-date equatorial frame, low precision.
+    """Geocentric position of the Sun in the GCRF, low precision (CasADi and numpy).
 
     Parameters
     ----------
     jd : float, array_like of shape ``(n,)``, or casadi scalar
-        Julian date (UT1 or TT; the difference is below this algorithm's accuracy) [day].
+        Julian date, TT (UT1 or UTC differ by ~1 min: 2.5 arcsec of solar motion) [day].
 
     Returns
     -------
-    r_sun_N : shape ``(3,)`` or ``(n, 3)`` [m]
+    r_sun_N : shape ``(3,)`` or ``(n, 3)`` [m], GCRF.
 
     Notes
     -----
-    Vallado (2013), Algorithm 29 (Astronomical Almanac low-precision formulae); Vallado Example 5-1
-    (2 April 2006 0h UTC) gives ``(0.9771945, 0.1924424, 0.0834308) AU``. Accuracy ~0.01 deg.
+    Vallado (2013), Algorithm 29 (Astronomical Almanac low-precision formulae), moved from the mean
+    equinox of date to the J2000 ecliptic and equinox by the general precession in longitude and rotated
+    by the J2000 obliquity (module notes). Error against :func:`sun_position_erfa` measured in the tests.
+    Canuto et al. (2018), Sec 4.5.
     """
     T = (jd - J2000_JD) / 36525.0
     lam_m = 280.460 + 36000.771 * T
     M = (357.5291092 + 35999.05034 * T) * _DEG
-    lam = (lam_m + 1.914666471 * ca.sin(M) + 0.019994643 * ca.sin(2 * M)) * _DEG
+    lam = (lam_m + 1.914666471 * ca.sin(M) + 0.019994643 * ca.sin(2 * M) - GENERAL_PRECESSION_DEG_PER_CY * T) * _DEG
     r = (1.000140612 - 0.016708617 * ca.cos(M) - 0.000139589 * ca.cos(2 * M)) * AU
-    eps = (23.439291 - 0.0130042 * T) * _DEG
-    return ca.vertcat(r * ca.cos(lam), r * ca.cos(eps) * ca.sin(lam), r * ca.sin(eps) * ca.sin(lam))
+    return _ecliptic_to_gcrf(lam, 0.0, r)
+
+
+_ARCSEC = _DEG / 3600.0
+
+
+@dual((), out=(3,))
+def moon_position(jd):
+    """Geocentric position of the Moon in the GCRF, low-precision series (CasADi and numpy).
+
+    Parameters
+    ----------
+    jd : float, array_like of shape ``(n,)``, or casadi scalar
+        Julian date, TT [day].
+
+    Returns
+    -------
+    r_moon_N : shape ``(3,)`` or ``(n, 3)`` [m], GCRF.
+
+    Notes
+    -----
+    Montenbruck & Gill (2000), Sec. 3.3.2, eqs. 3.47-3.49: 14 terms in longitude, 8 in latitude and 9 in
+    distance, in the J2000 ecliptic (the ``-1.3972 T`` deg of the mean longitude is the precession);
+    error against :func:`moon_position_erfa` measured in the tests. Canuto et al. (2018), Sec 4.5.
+    """
+    T = (jd - J2000_JD) / 36525.0
+    L0 = (218.31617 + 481267.88088 * T - 1.3972 * T) * _DEG
+    l = (134.96292 + 477198.86753 * T) * _DEG
+    lp = (357.52543 + 35999.04944 * T) * _DEG
+    F = (93.27283 + 483202.01873 * T) * _DEG
+    D = (297.85027 + 445267.11135 * T) * _DEG
+    dlam = (
+        22640 * ca.sin(l)
+        + 769 * ca.sin(2 * l)
+        - 4586 * ca.sin(l - 2 * D)
+        + 2370 * ca.sin(2 * D)
+        - 668 * ca.sin(lp)
+        - 412 * ca.sin(2 * F)
+        - 212 * ca.sin(2 * l - 2 * D)
+        - 206 * ca.sin(l + lp - 2 * D)
+        + 192 * ca.sin(l + 2 * D)
+        - 165 * ca.sin(lp - 2 * D)
+        + 148 * ca.sin(l - lp)
+        - 125 * ca.sin(D)
+        - 110 * ca.sin(l + lp)
+        - 55 * ca.sin(2 * F - 2 * D)
+    ) * _ARCSEC
+    lam = L0 + dlam
+    beta = (
+        18520 * ca.sin(F + dlam + (412 * ca.sin(2 * F) + 541 * ca.sin(lp)) * _ARCSEC)
+        - 526 * ca.sin(F - 2 * D)
+        + 44 * ca.sin(l + F - 2 * D)
+        - 31 * ca.sin(-l + F - 2 * D)
+        - 25 * ca.sin(-2 * l + F)
+        - 23 * ca.sin(lp + F - 2 * D)
+        + 21 * ca.sin(-l + F)
+        + 11 * ca.sin(-lp + F - 2 * D)
+    ) * _ARCSEC
+    r = (
+        385000
+        - 20905 * ca.cos(l)
+        - 3699 * ca.cos(2 * D - l)
+        - 2956 * ca.cos(2 * D)
+        - 570 * ca.cos(2 * l)
+        + 246 * ca.cos(2 * l - 2 * D)
+        - 205 * ca.cos(lp - 2 * D)
+        - 171 * ca.cos(l + 2 * D)
+        - 152 * ca.cos(l + lp - 2 * D)
+    ) * 1e3
+    return _ecliptic_to_gcrf(lam, beta, r)
+
+
+def _jd_tt(jd_tt):
+    jd = check_finite("jd_tt", jd_tt)
+    if jd.ndim > 1:
+        raise InputError(f"jd_tt: expected shape () or (n,), got {jd.shape}")
+    if np.any(jd < 2268923.5) or np.any(jd > 2634166.5):
+        raise InputError(f"jd_tt: ERFA's ephemerides are fitted for 1500-2500 (JD 2268923.5-2634166.5), got {jd}")
+    return jd
+
+
+def sun_position_erfa(jd_tt) -> np.ndarray:
+    """Geocentric position of the Sun in the GCRF from ERFA ``epv00`` (numeric).
+
+    Parameters
+    ----------
+    jd_tt : float or array_like
+        TT Julian date(s) [day], shape ``()`` or ``(n,)``, 1500-2500.
+
+    Returns
+    -------
+    r_sun_N : shape ``(3,)`` or ``(n, 3)`` [m], geometric (no light time, no aberration).
+
+    Notes
+    -----
+    ``-p_helio(Earth)`` of SOFA ``iauEpv00`` (BCRS axes = ICRS, which the GCRF shares); error ~5e-7 AU
+    (0.1 arcsec) over 1900-2100. Canuto et al. (2018), Sec 4.5.
+    """
+    pvh, _ = erfa.epv00(_jd_tt(jd_tt), 0.0)
+    return -np.asarray(pvh["p"]) * AU
+
+
+def moon_position_erfa(jd_tt) -> np.ndarray:
+    """Geocentric position of the Moon in the GCRF from ERFA ``moon98`` (numeric).
+
+    Parameters
+    ----------
+    jd_tt : float or array_like
+        TT Julian date(s) [day], shape ``()`` or ``(n,)``, 1500-2500.
+
+    Returns
+    -------
+    r_moon_N : shape ``(3,)`` or ``(n, 3)`` [m], geometric.
+
+    Notes
+    -----
+    SOFA ``iauMoon98``: Meeus (1998) Ch 47, the simplified ELP-2000/82 of Chapront-Touze & Chapront, in
+    the GCRS (~10 arcsec in longitude, 3 arcsec in latitude, 5 km in distance). Canuto et al. (2018),
+    Sec 4.5.
+    """
+    pv = erfa.moon98(_jd_tt(jd_tt), 0.0)
+    return np.asarray(pv["p"]) * AU
+
+
+@dual((3,), (3,), out=(3,))
+def third_body_acceleration(r_BN_N, r_PN_N, mu):
+    """Perturbing acceleration of a third body P on a satellite B orbiting the Earth (Battin's form).
+
+    ``a = mu [(r_P - r)/|r_P - r|^3 - r_P/|r_P|^3] = -mu/|r - r_P|^3 [r + F(q) r_P]``, with
+    ``q = r . (r - 2 r_P) / (r_P . r_P)`` and ``F(q) = q (3 + 3q + q^2) / (1 + (1 + q)^{3/2})``: the
+    indirect (Earth-acceleration) term is folded in without the cancellation of the direct difference.
+
+    Parameters
+    ----------
+    r_BN_N : shape ``(3,)`` or ``(n, 3)`` [m]
+        Satellite position from the Earth's centre, GCRF.
+    r_PN_N : shape ``(3,)`` or ``(n, 3)`` [m]
+        Third-body position from the Earth's centre (:func:`sun_position`, :func:`moon_position`).
+    mu : float
+        Gravitational parameter of the third body [m^3/s^2] (static; ``MU_SUN``, ``MU_MOON``).
+
+    Returns
+    -------
+    a_N : shape ``(3,)`` or ``(n, 3)`` [m/s^2].
+
+    Notes
+    -----
+    Battin (1999), *An Introduction to the Mathematics and Methods of Astrodynamics*, Sec. 8.4 (eqs.
+    8.60-8.61); Canuto et al. (2018), Sec 5.4 (from the n-body to the three-body system).
+    """
+    d = r_BN_N - r_PN_N
+    q = ca.dot(r_BN_N, r_BN_N - 2 * r_PN_N) / ca.dot(r_PN_N, r_PN_N)
+    Fq = q * (3 + 3 * q + q * q) / (1 + (1 + q) ** 1.5)
+    return -mu / ca.dot(d, d) ** 1.5 * (r_BN_N + Fq * r_PN_N)
+
+
+KNOCKE_T0_JD = 2444960.5
+"""Epoch of the Knocke et al. (1988) seasonal terms: 22 December 1981 [JD]."""
+
+
+def _knocke(jd, sin_lat):
+    w = 2 * math.pi / 365.25 * (jd - KNOCKE_T0_JD)
+    p1 = sin_lat
+    p2 = 0.5 * (3 * sin_lat * sin_lat - 1)
+    albedo = 0.34 + 0.10 * ca.cos(w) * p1 + 0.29 * p2
+    emissivity = 0.68 - 0.07 * ca.cos(w) * p1 - 0.18 * p2
+    return albedo, emissivity
+
+
+def _cap_grid(n_rings):
+    """Quadrature of the Earth's disc seen from the satellite: Gauss-Legendre nodes ``x`` in ``[0, 1]``
+    along ``cos(eta)`` (nadir angle ``eta``), ``4 n_rings`` equally spaced azimuths."""
+    x, w = np.polynomial.legendre.leggauss(n_rings)
+    n_az = 4 * n_rings
+    return [(0.5 * (xi + 1), 0.5 * wi, 2 * math.pi * (j + 0.5) / n_az, 2 * math.pi / n_az) for xi, wi in zip(x, w) for j in range(n_az)]
+
+
+@dual((3,), (3,), (), out=(3,))
+def earth_radiation_acceleration(
+    r_BN_N, r_sun_N, jd, area_to_mass, c_r: float = 1.0, n_rings: int = 4, flux: float = SOLAR_FLUX_1AU
+):
+    """Earth albedo and infrared radiation pressure on a cannonball satellite (Knocke et al. 1988).
+
+    Each element ``dA`` of the visible cap, of normal ``n`` and latitude ``phi``, sends
+    ``[a tau cos(theta_sun) + e / 4] Phi cos(alpha) dA / (pi rho^2)`` (Lambertian reflection of the
+    sunlit part, ``tau`` = 1 where ``cos(theta_sun) > 0``, plus isotropic emission of the absorbed mean
+    flux), ``alpha`` the angle between ``n`` and the cell-to-satellite vector ``rho``. Since
+    ``cos(alpha) dA / rho^2`` is the solid angle of the element seen from the satellite, the sum is taken
+    over the Earth's disc as seen from the satellite (nadir angle ``eta`` up to ``asin(R/r)``):
+    ``n_rings`` Gauss-Legendre rings in ``cos(eta)`` of ``4 n_rings`` cells each (Knocke et al. used 19
+    flat cells of the cap). Albedo ``a = 0.34 + 0.10 cos(w t) P1 + 0.29 P2`` and emissivity
+    ``e = 0.68 - 0.07 cos(w t) P1 - 0.18 P2`` of ``sin(phi)``, ``w = 2 pi / 365.25 d``, ``t`` from
+    22 Dec 1981. The acceleration is ``c_r (A/m) / c`` times the sum of the cell fluxes along ``rho``.
+
+    Parameters
+    ----------
+    r_BN_N : shape ``(3,)`` or ``(n, 3)`` [m]
+        Satellite position, GCRF (the latitude of the cells is taken about the GCRF z axis; the 0.15 deg
+        to the true pole is far below the model's accuracy).
+    r_sun_N : shape ``(3,)`` or ``(n, 3)`` [m]
+        Sun position from the Earth's centre (:func:`sun_position`).
+    jd : scalar or ``(n,)`` [day]
+        Julian date (for the seasonal terms).
+    area_to_mass : float
+        Cross-section over mass [m^2/kg] (static).
+    c_r : float
+        Radiation pressure coefficient (1 absorbing ... 2 specular mirror), static.
+    n_rings : int
+        Number of rings of the quadrature (static; the tests measure the error against an adaptive
+        quadrature of the cap integral).
+    flux : float
+        Solar flux at 1 AU [W/m^2]; scaled by ``(AU / |r_sun|)^2``.
+
+    Returns
+    -------
+    a_N : shape ``(3,)`` or ``(n, 3)`` [m/s^2], mostly radial (outward).
+
+    Notes
+    -----
+    Knocke, Ries & Tapley (1988), "Earth radiation pressure effects on satellites", AIAA 88-4292;
+    Montenbruck & Gill (2000) Sec. 3.4.4 (the point-source limit is the test). Canuto et al. (2018),
+    Sec 4.5. Optional force: no study adds it by default.
+    """
+    if not isinstance(n_rings, int) or n_rings < 1:
+        raise InputError(f"n_rings: expected an integer >= 1, got {n_rings!r}")
+    rn = ca.norm_2(r_BN_N)
+    u = r_BN_N / rn
+    # an orthonormal basis about the sub-satellite direction (switching the helper axis near the poles)
+    helper = ca.if_else(ca.fabs(u[2]) < 0.9, ca.DM([0.0, 0.0, 1.0]), ca.DM([1.0, 0.0, 0.0]))
+    e1 = ca.cross(helper, u)
+    e1 = e1 / ca.norm_2(e1)
+    e2 = ca.cross(u, e1)
+    c_min = ca.sqrt(ca.fmax(1 - (R_EARTH / rn) ** 2, 0.0))  # cos of the Earth's angular radius
+    s_sun = r_sun_N / ca.norm_2(r_sun_N)
+    phi_sun = flux * (AU / ca.norm_2(r_sun_N)) ** 2
+    acc = ca.DM.zeros(3)
+    for x, wx, az, waz in _cap_grid(n_rings):
+        ce = c_min + (1 - c_min) * x
+        se = ca.sqrt(1 - ce * ce)
+        d = -ce * u + se * (math.cos(az) * e1 + math.sin(az) * e2)  # line of sight to the Earth
+        rho = rn * ce - ca.sqrt(ca.fmax(R_EARTH**2 - (rn * se) ** 2, 0.0))
+        n = (r_BN_N + rho * d) / R_EARTH
+        albedo, emis = _knocke(jd, n[2])
+        cos_sun = ca.fmax(ca.dot(n, s_sun), 0.0)
+        power = (albedo * cos_sun + emis / 4) * phi_sun * (1 - c_min) * wx * waz / math.pi
+        acc = acc - power * d
+    return c_r * area_to_mass / SPEED_OF_LIGHT * acc
 
 
 @dual((3,), (3,), out=())
@@ -126,4 +407,19 @@ def shadow_conical(r_BN_N, r_sun_N, radius: float = R_EARTH, sun_radius: float =
     )
 
 
-__all__ = ["R_SUN", "J2000_JD", "sun_position", "shadow_cylindrical", "shadow_conical"]
+__all__ = [
+    "R_SUN",
+    "MOON_RADIUS",
+    "J2000_JD",
+    "OBLIQUITY_J2000",
+    "GENERAL_PRECESSION_DEG_PER_CY",
+    "KNOCKE_T0_JD",
+    "sun_position",
+    "moon_position",
+    "sun_position_erfa",
+    "moon_position_erfa",
+    "third_body_acceleration",
+    "earth_radiation_acceleration",
+    "shadow_cylindrical",
+    "shadow_conical",
+]

@@ -37,10 +37,8 @@ NCEI_2020 = [
 ]
 
 
-def test_sun_position_vallado_example_5_1():
-    # Vallado (2013) Example 5-1: 2 April 2006 0h UTC -> (0.9771945, 0.1924424, 0.0834308) AU (MOD)
-    r = sun_position(2453827.5) / AU
-    np.testing.assert_allclose(r, [0.9771945, 0.1924424, 0.0834308], rtol=0, atol=2e-6)
+def test_sun_position_batch():
+    # Vallado (2013) Example 5-1 (mean of date) is checked in test_ephemerides.py, through the GCRF
     batch = sun_position(np.array([2453827.5, 2453827.5 + 182.6]))
     assert batch.shape == (2, 3)
     # half a year later the Sun is on the other side, ~0.98-1.02 AU away
