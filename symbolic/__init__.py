@@ -250,3 +250,16 @@ from .mekf import Mekf, MekfResult, farrenkopf_continuous, farrenkopf_process_no
 from .sensor_errors import goce_gyro_errors
 from .sensors import goce_star_trackers, mounting_from_boresight
 from .quaternion_predictor import GyroQuaternionPredictor, TorqueQuaternionPredictor
+# GCRF <-> ITRF (IAU 2006/2000A via ERFA), GAST, Earth orientation, ephemerides in the GCRF, third body,
+# Earth radiation (issue 13)
+from .timescales import EarthOrientation, gast, gast_iau2006a
+from .frames import dcm_EN_iau2006, dcm_EN_model, gcrf_to_itrf, gcrf_to_itrf_state, itrf_to_gcrf, itrf_to_gcrf_state
+from .sun import (
+    earth_radiation_acceleration,
+    moon_position,
+    moon_position_erfa,
+    sun_position_erfa,
+    third_body_acceleration,
+)
+from .magnetic import decimal_year, igrf_validity
+from .geopotential import egm2008_coefficients, geopotential_acceleration, geopotential_acceleration_inertial

@@ -7,9 +7,9 @@ The field is ``B = -grad V`` with the scalar potential (Schmidt semi-normalised 
 
 It is evaluated in Earth-fixed Cartesian components (frame E: z along the spin axis, x through the
 Greenwich meridian) with the singularity-free recursion of Montenbruck & Gill (*Satellite Orbits*, 2000,
-Sec. 3.2.4-3.2.5) for the solid harmonics ``V_nm, W_nm`` (written there for gravity; the magnetic
-potential has the same form once the Schmidt coefficients are converted to unnormalised ones with
-``sqrt(2 (n-m)!/(n+m)!)``, ``m > 0``). So it is one CasADi expression, valid at the poles, and works on
+Sec. 3.2.4-3.2.5) for the solid harmonics ``V_nm, W_nm`` (:mod:`~emcraft.symbolic.harmonics`, shared
+with the geopotential; the magnetic potential has the same form once the Schmidt coefficients are
+converted to unnormalised ones with ``sqrt(2 (n-m)!/(n+m)!)``, ``m > 0``). So it is one CasADi expression, valid at the poles, and works on
 numpy batches through ``dual``.
 
 Coefficients: IGRF-14 (IAGA Working Group V-MOD, December 2024; DOI 10.5281/zenodo.14012302), shipped
@@ -34,6 +34,7 @@ import numpy as np
 from .arrays import check_finite, dual
 from .errors import InputError
 from .frames import ecef_to_eci, eci_to_ecef
+from .harmonics import solid_harmonic_gradient
 from .wheels import magnetic_torque  # the torque m x B lives with the magnetic torquers (Ch 9.7)
 
 IGRF_REFERENCE_RADIUS = 6371200.0
@@ -160,44 +161,8 @@ def _check_nmax(nmax):
 @dual((3,), out=(3,))
 def igrf_field_expr(r_BE_E, year, nmax):
     C, S = _unnormalised(year, nmax)
-    a = IGRF_REFERENCE_RADIUS
-    x, y, z = r_BE_E[0], r_BE_E[1], r_BE_E[2]
-    r2 = x * x + y * y + z * z
-    rho = a * a / r2
-    x0, y0, z0 = a * x / r2, a * y / r2, a * z / r2
-    N = nmax + 1
-    V = [[0.0] * (N + 2) for _ in range(N + 2)]
-    W = [[0.0] * (N + 2) for _ in range(N + 2)]
-    V[0][0] = a / ca.sqrt(r2)
-    W[0][0] = 0.0 * x
-    for m in range(N + 1):
-        if m > 0:
-            V[m][m] = (2 * m - 1) * (x0 * V[m - 1][m - 1] - y0 * W[m - 1][m - 1])
-            W[m][m] = (2 * m - 1) * (x0 * W[m - 1][m - 1] + y0 * V[m - 1][m - 1])
-        if m + 1 <= N:
-            V[m + 1][m] = (2 * m + 1) * z0 * V[m][m]
-            W[m + 1][m] = (2 * m + 1) * z0 * W[m][m]
-        for n in range(m + 2, N + 1):
-            V[n][m] = ((2 * n - 1) * z0 * V[n - 1][m] - (n + m - 1) * rho * V[n - 2][m]) / (n - m)
-            W[n][m] = ((2 * n - 1) * z0 * W[n - 1][m] - (n + m - 1) * rho * W[n - 2][m]) / (n - m)
-    gx = gy = gz = 0.0
-    for n in range(1, nmax + 1):
-        for m in range(n + 1):
-            c, s = C[n, m], S[n, m]
-            if m == 0:
-                gx = gx - c * V[n + 1][1]
-                gy = gy - c * W[n + 1][1]
-            else:
-                fac = math.factorial(n - m + 2) / math.factorial(n - m)
-                gx = gx + 0.5 * (
-                    -c * V[n + 1][m + 1] - s * W[n + 1][m + 1] + fac * (c * V[n + 1][m - 1] + s * W[n + 1][m - 1])
-                )
-                gy = gy + 0.5 * (
-                    -c * W[n + 1][m + 1] + s * V[n + 1][m + 1] + fac * (-c * W[n + 1][m - 1] + s * V[n + 1][m - 1])
-                )
-            gz = gz + (n - m + 1) * (-c * V[n + 1][m] - s * W[n + 1][m])
-    # (gx, gy, gz) = grad of sum (C V + S W) times a: B = -grad V_mag
-    return -NT * ca.vertcat(gx, gy, gz)
+    # B = -grad V_mag; with K = a the shared recursion returns grad V_mag in the units of C (nT)
+    return -NT * solid_harmonic_gradient(r_BE_E, IGRF_REFERENCE_RADIUS, C, S, nmax)
 
 
 def igrf_field(r_BE_E, year: float = 2020.0, nmax: int = IGRF_NMAX):
