@@ -380,7 +380,7 @@ def dcm_EN_iau2006(jd_utc, *, dut1=0.0, xp=0.0, yp=0.0, eop: EarthOrientation | 
     -----
     ERFA (the IAU SOFA routines): ``c2i06a`` (bias-precession-nutation, CIP ``X, Y`` and CIO locator
     ``s``), ``era00``, ``pom00`` with ``sp00`` (TIO locator); the nutation corrections ``dX, dY`` (< 0.3
-    mas) are neglected. IERS Conventions (2010), eq. 5.1; Canuto et al. (2018), Sec 2.8.
+    mas) are neglected. IERS Conventions (2010), eq. 5.1; Canuto et al. (2018), Sec 2.5.
     """
     C, era, W = _iau2006_parts(jd_utc, dut1, xp, yp, eop)
     return np.asarray(erfa.rxr(W, erfa.rxr(elementary_dcm(np.asarray(era), 3), C)))
@@ -407,7 +407,7 @@ def dcm_EN_model(t, jd_utc0, *, dut1=0.0, xp=0.0, yp=0.0, eop: EarthOrientation 
     -----
     The precession-nutation ``C0`` and polar motion ``W0`` are those of the epoch (module notes give
     what this neglects); the Earth rotation angle is exact (it is linear in UT1). Equal to
-    :func:`dcm_EN_iau2006` at ``t = 0``. Canuto et al. (2018), Sec 2.8.
+    :func:`dcm_EN_iau2006` at ``t = 0``. Canuto et al. (2018), Sec 2.5.
     """
     jd0 = float(_epoch("jd_utc0", jd_utc0))
     C, era, W = _iau2006_parts(jd0, dut1, xp, yp, eop)
@@ -431,7 +431,7 @@ def gcrf_to_itrf(r_N, jd_utc, **eop) -> np.ndarray:
 
     Returns
     -------
-    r_E : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 2.8.
+    r_E : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 2.5.
     """
     r, _ = as_batch("r_N", r_N, (3,))
     D = dcm_EN_iau2006(jd_utc, **eop)
@@ -453,7 +453,7 @@ def itrf_to_gcrf(r_E, jd_utc, **eop) -> np.ndarray:
 
     Returns
     -------
-    r_N : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 2.8.
+    r_N : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 2.5.
     """
     r, _ = as_batch("r_E", r_E, (3,))
     D = dcm_EN_iau2006(jd_utc, **eop)
@@ -480,7 +480,7 @@ def gcrf_to_itrf_state(r_BN_N, v_BN_N, jd_utc, **eop) -> tuple[np.ndarray, np.nd
     -----
     ``omega = (0, 0, omega_ERA (1 + ...))`` about the CIP in the intermediate frame, ``omega_ERA`` the
     nominal rate (the length-of-day excess, < 3 ms/day, and the rates of precession-nutation and polar
-    motion are neglected: < 2e-9 m/s at LEO). Vallado (2013), Sec. 3.7.1; Canuto et al. (2018), Sec 2.8.
+    motion are neglected: < 2e-9 m/s at LEO). Vallado (2013), Sec. 3.7.1; Canuto et al. (2018), Sec 2.5.
     """
     r, _ = as_batch("r_BN_N", r_BN_N, (3,))
     v, _ = as_batch("v_BN_N", v_BN_N, (3,))
@@ -507,7 +507,7 @@ def itrf_to_gcrf_state(r_BE_E, v_BE_E, jd_utc, **eop) -> tuple[np.ndarray, np.nd
 
     Returns
     -------
-    r_BN_N, v_BN_N : shape ``(3,)`` or ``(n, 3)`` each. Vallado (2013), Sec. 3.7.1; Canuto et al. (2018), Sec 2.8.
+    r_BN_N, v_BN_N : shape ``(3,)`` or ``(n, 3)`` each. Vallado (2013), Sec. 3.7.1; Canuto et al. (2018), Sec 2.5.
     """
     r, _ = as_batch("r_BE_E", r_BE_E, (3,))
     v, _ = as_batch("v_BE_E", v_BE_E, (3,))

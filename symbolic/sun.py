@@ -1,6 +1,6 @@
 """Sun and Moon positions in the GCRF (frame N), third-body and Earth-radiation forces, the Earth's shadow.
 
-Canuto et al. (2018), Sec 4.5 (environment) and Sec 5.4 (from the n-body to the three-body system).
+Canuto et al. (2018), Sec 4.3 (radiation) and Sec 5.4 (from the n-body to the three-body system).
 
 Ephemerides, all geocentric and geometric (no light time, no aberration: 20 arcsec for the Sun) in the
 GCRF:
@@ -83,7 +83,7 @@ def sun_position(jd):
     Vallado (2013), Algorithm 29 (Astronomical Almanac low-precision formulae), moved from the mean
     equinox of date to the J2000 ecliptic and equinox by the general precession in longitude and rotated
     by the J2000 obliquity (module notes). Error against :func:`sun_position_erfa` measured in the tests.
-    Canuto et al. (2018), Sec 4.5.
+    Canuto et al. (2018), Sec 4.3.
     """
     T = (jd - J2000_JD) / 36525.0
     lam_m = 280.460 + 36000.771 * T
@@ -113,7 +113,7 @@ def moon_position(jd):
     -----
     Montenbruck & Gill (2000), Sec. 3.3.2, eqs. 3.47-3.49: 14 terms in longitude, 8 in latitude and 9 in
     distance, in the J2000 ecliptic (the ``-1.3972 T`` deg of the mean longitude is the precession);
-    error against :func:`moon_position_erfa` measured in the tests. Canuto et al. (2018), Sec 4.5.
+    error against :func:`moon_position_erfa` measured in the tests. Canuto et al. (2018), Sec 4.3.
     """
     T = (jd - J2000_JD) / 36525.0
     L0 = (218.31617 + 481267.88088 * T - 1.3972 * T) * _DEG
@@ -186,7 +186,7 @@ def sun_position_erfa(jd_tt) -> np.ndarray:
     Notes
     -----
     ``-p_helio(Earth)`` of SOFA ``iauEpv00`` (BCRS axes = ICRS, which the GCRF shares); error ~5e-7 AU
-    (0.1 arcsec) over 1900-2100. Canuto et al. (2018), Sec 4.5.
+    (0.1 arcsec) over 1900-2100. Canuto et al. (2018), Sec 4.3.
     """
     pvh, _ = erfa.epv00(_jd_tt(jd_tt), 0.0)
     return -np.asarray(pvh["p"]) * AU
@@ -208,7 +208,7 @@ def moon_position_erfa(jd_tt) -> np.ndarray:
     -----
     SOFA ``iauMoon98``: Meeus (1998) Ch 47, the simplified ELP-2000/82 of Chapront-Touze & Chapront, in
     the GCRS (~10 arcsec in longitude, 3 arcsec in latitude, 5 km in distance). Canuto et al. (2018),
-    Sec 4.5.
+    Sec 4.2 (the Moon as a gravitating body) and Sec 4.3.
     """
     pv = erfa.moon98(_jd_tt(jd_tt), 0.0)
     return np.asarray(pv["p"]) * AU
@@ -311,7 +311,7 @@ def earth_radiation_acceleration(
     -----
     Knocke, Ries & Tapley (1988), "Earth radiation pressure effects on satellites", AIAA 88-4292;
     Montenbruck & Gill (2000) Sec. 3.4.4 (the point-source limit is the test). Canuto et al. (2018),
-    Sec 4.5. Optional force: no study adds it by default.
+    Sec 4.3. Optional force: no study adds it by default.
     """
     if not isinstance(n_rings, int) or n_rings < 1:
         raise InputError(f"n_rings: expected an integer >= 1, got {n_rings!r}")

@@ -442,7 +442,7 @@ def gast_iau2006a(jd_ut1, jd_tt):
     Notes
     -----
     IERS Conventions (2010), Sec. 5.5.7 (GAST = ERA - equation of the origins); SOFA ``iauGst06a``.
-    Canuto et al. (2018), Sec 2.8.
+    Canuto et al. (2018), Sec 2.5.
     """
     u = check_finite("jd_ut1", jd_ut1)
     t = check_finite("jd_tt", jd_tt)
@@ -486,7 +486,7 @@ def gast(jd_ut1, jd_tt):
     longitude (-17.2064 ... 0.0216 arcsec; IERS Conventions 2010 Table 5.3a) and the mean obliquity
     ``eps_A = 84381.406 - 46.836769 t`` arcsec; neglects the other 1348 luni-solar and planetary terms
     and the complementary terms of the equation of the equinoxes. The tests measure it
-    against :func:`gast_iau2006a` (ERFA) over 1990-2030. Canuto et al. (2018), Sec 2.8.
+    against :func:`gast_iau2006a` (ERFA) over 1990-2030. Canuto et al. (2018), Sec 2.5.
     """
     t = (jd_tt - JD_J2000) / DAYS_PER_CENTURY
     arc = math.pi / (180.0 * 3600.0)
@@ -522,7 +522,7 @@ class EarthOrientation:
     Notes
     -----
     Interpolation across a leap second is done on ``UT1 - TAI`` (continuous), as the IERS recommends.
-    IERS Conventions (2010), Ch 5 and Sec. 8; IERS Bulletin A. Canuto et al. (2018), Sec 2.8.
+    IERS Conventions (2010), Ch 5 and Sec. 8; IERS Bulletin A. Canuto et al. (2018), Sec 2.5.
     """
 
     mjd_utc: np.ndarray
