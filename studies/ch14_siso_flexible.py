@@ -577,23 +577,40 @@ def plot(result: StudyResult, out_dir) -> list:
         paths.append(out / f"performance_{key}.png")
         save_figure(fig, paths[-1])
         plt.close(fig)
-    fig, ax = plt.subplots(3, 1, figsize=(8, 7.5), sharex=False)
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7.5))
     s = d["sim_n"]
-    ax[0].plot(s["t"], s["y"] / ARCSEC, lw=0.6, label="theta_meas (true)")
-    ax[0].plot(s["t"], s["y_ref"] / ARCSEC, lw=1.0, label="reference")
-    ax[0].set_ylabel("arcsec")
-    ax[0].legend(fontsize=8)
+    ax[0].plot(s["t"], s["y"] / ARCSEC, lw=0.6, label=r"$\theta_{meas}$ (true plant)")
+    ax[0].plot(s["t"], s["y_ref"] / ARCSEC, lw=1.0, ls="--", label="reference")
+    ax[0].set_ylabel(r"attitude $\theta$ [arcsec]")
+    ax[0].legend()
     ax[0].set_title("nominal design, true flexible plant")
     ax[1].plot(s["t"], s["track_err"] / ARCSEC, lw=0.5, label="tracking error")
-    ax[1].plot(s["t"], s["pred_err"] / ARCSEC, lw=0.5, label="prediction error")
-    ax[1].set_ylabel("arcsec")
-    ax[1].legend(fontsize=8)
+    ax[1].plot(s["t"], s["pred_err"] / ARCSEC, lw=0.5, ls="--", label="prediction error")
+    ax[1].set_ylabel("error [arcsec]")
+    ax[1].legend()
     sp_ = d["sim_p"]
+    e = np.abs(np.asarray(sp_["track_err"], dtype=float)) / ARCSEC
+    t = np.asarray(sp_["t"], dtype=float)
+    # the pushed design is unstable: show its growth up to 1e3 x the nominal error level, then say where it
+    # leaves the axes (the raw run reaches 1e20 arcsec, which only hides the early divergence)
+    ref_level = max(float(np.nanmax(np.abs(s["track_err"]))) / ARCSEC, 1e-6)
+    cap = 1e3 * ref_level
+    ok = np.isfinite(e) & (e <= cap)
     with np.errstate(all="ignore"):
-        ax[2].semilogy(sp_["t"], np.abs(sp_["track_err"]) / ARCSEC, lw=0.5, color="r", label="pushed: |tracking error|")
+        ax[2].semilogy(t[ok], e[ok], lw=0.5, color="C3", label="pushed design: |tracking error|")
+    ax[2].axhline(ref_level, color="0.4", ls=":", lw=0.8, label="nominal design: max |tracking error|")
+    beyond = np.flatnonzero(~ok)
+    if beyond.size:
+        t_out = t[beyond[0]]
+        ax[2].axvline(t_out, color="C3", ls="--", lw=0.8, label=f"diverged beyond {cap:.0e} arcsec at {t_out:.0f} s")
+        ax[2].set_xlim(0.0, min(float(t[-1]), 3.0 * float(t_out)))  # the divergence, not the empty rest
+    ax[2].set_ylim(ref_level * 1e-2, cap * 2)
+    ax[2].set_title("pushed design (violates the stability inequality)")
     ax[2].set_xlabel("time [s]")
-    ax[2].set_ylabel("arcsec")
-    ax[2].legend(fontsize=8)
+    ax[2].set_ylabel("|error| [arcsec]")
+    ax[2].legend()
+    for a in ax[:2]:
+        a.set_xlabel("time [s]")
     fig.tight_layout()
     paths.append(out / "time_responses.png")
     save_figure(fig, paths[-1])

@@ -11,70 +11,127 @@
 # ---
 
 # %% [markdown]
-# # Embedded Model Control design, step by step (Canuto et al. 2018, Ch 13-14)
+# # Embedded Model Control design, step by step (Canuto et al. 2018, Sec 14.7)
 #
-# A SISO attitude axis (``J = 200 kg m^2``, ``T = 0.1 s``, star tracker 2 arcsec) whose truth has a lightly
-# damped appendage mode at 1.5 Hz that the embedded model neglects. We build the embedded model, place the
-# predictor and control poles asymptotically, look at ``S`` and ``V`` with their asymptotes, check the
-# stability and performance inequalities, and assemble the onboard ``Controller``. The numbers come from
-# the study ``ch14-siso-flexible`` (``emcraft run ch14-siso-flexible``); change the configuration below.
+# One attitude axis: inertia ``J = 200 kg m^2``, control period ``T = 0.1 s``, a star tracker of 2 arcsec
+# (1 sigma), a random-walk disturbance torque. The truth also has a lightly damped appendage mode at
+# 1.5 Hz and 50 ms of latency that the embedded model neglects: the **stability inequality** decides
+# whether the design survives them, the **performance inequality** whether it meets the pointing
+# requirement. Every step below is a library call you can change; nothing is hidden in a study.
 
 # %%
+import casadi as ca
+import matplotlib.pyplot as plt
 import numpy as np
 
-from emcraft.design.inequalities import stability_inequality
-from emcraft.design.plots import plot_sensitivity
+from emcraft.design.emc import (
+    assemble_controller,
+    design_control_law,
+    design_predictor,
+    design_reference_generator,
+    embedded_model,
+    integrator_chain,
+    nominal_plant,
+)
+from emcraft.design.inequalities import (
+    delay_uncertainty,
+    performance_inequality,
+    resonance_uncertainty,
+    stability_inequality,
+)
+from emcraft.design.plots import plot_performance, plot_sensitivity, plot_stability
+from emcraft.design.poles import spread_geometric
 from emcraft.design.random import first_guess_bandwidth
-from emcraft.design.sensitivity import frequency_grid
-from emcraft.studies import ch14_siso_flexible as study
+from emcraft.design.sensitivity import closed_loop, frequency_grid, loop_sensitivity, predictor_sensitivity
+from emcraft.symbolic.model import Model, symbols
 
-cfg = study.Config.quick()
-ps = study.noise_psds(cfg)
-f0 = first_guess_bandwidth(ps["S_w"] / cfg.J**2, ps["S_v"], 3)
-print(f"first-guess predictor bandwidth: {f0 * 1e3:.1f} mHz")
+ARCSEC = np.pi / 180 / 3600
+J, T = 200.0, 0.1  # kg m^2, s
+f_mode, zeta, mu, latency = 1.5, 0.005, 0.3, 0.05  # neglected mode [Hz, -, -] and latency [s]
+sigma_v = 2.0 * ARCSEC  # star tracker, rad
+sigma_dtau = 2e-5  # N m per step: random-walk torque increment
+band, req = (1e-3, 0.1), 5.0 * ARCSEC  # Hz; tracking-error ASD requirement [rad/sqrt(Hz)]
+
+S_v = 2 * sigma_v**2 * T  # one-sided PSD of the measurement noise [rad^2/Hz]
+S_w = 2 * sigma_dtau**2 * T / T**2  # of the torque derivative [N^2 m^2 s^-2 / Hz]
 
 # %% [markdown]
-# ## Embedded model, predictor, control law, reference generator
-# Rigid double integrator + random-walk torque entering like the command (``Hc = Bc``), noise on all three
-# states: three static gains for a third-order prediction loop.
+# ## 1. The embedded model
+# The rigid axis $J\ddot\theta = \tau + \tau_d$ written once in CasADi, plus the disturbance dynamics: a
+# random walk $d$ entering like the command, and noise on every state (three gains to place).
 
 # %%
-d = study.design(cfg, f0)
-em, pr, law = d["em"], d["predictor"], d["law"]
+x, u, w = symbols("theta omega"), symbols("tau"), symbols("tau_d")
+rigid = Model.build("rigid_axis", x=x, u=u, w=w, rhs=ca.vertcat(x[1], (u[0] + w[0]) / J), y=x[0], outputs=["theta_meas"])
+em = embedded_model(rigid, T, disturbances=[integrator_chain("d", 1, T)], into={"tau_d": "d"}, noise=["theta", "omega", "d_0"])
 print(em)
-for k, v in em.matrices().items():
-    if k in ("Ac", "Bc", "Hc", "Ad", "Cc"):
-        print(k, np.array2string(v, precision=6))
-print("predictor poles requested", np.round(pr.placement.requested, 6), "achieved", np.round(pr.placement.achieved.real, 6))
-print("L =", pr.L.ravel(), " K =", law.K.ravel(), " P =", law.P.ravel(), " Q =", law.Q.ravel())
+for k, m in em.matrices().items():
+    if k in ("Ad", "Bc", "Hc", "Cc"):
+        print(k, "=\n", np.array2string(m, precision=6))
 
 # %% [markdown]
-# ## S and V with asymptotes, and the stability inequality
+# ## 2. Pole placement: predictor, control law, reference generator
+# The first-guess predictor bandwidth balances the two noises (Sec 13.6); the three predictor poles are
+# spread geometrically around it, the control poles twice as fast as the predictor's centre.
 
 # %%
-f = frequency_grid(cfg.T, 1e-4, 800)
-a = study.analyse(cfg, d, f)
-fig = plot_sensitivity([a["loop"], a["predictor"]], labels=["loop", "predictor"])
-st = a["stab"]
-print(f"stability inequality: eta = {st.eta:.3f} at {st.worst_frequency:.3f} Hz, margin {st.margin:.3f}")
-print(f"exact unstable poles with the true plant: {a['exact'].n_unstable} (eigenvalues: {a['n_eig']})")
-print(f"S low-frequency asymptote: order {a['predictor'].S_low.order}, coefficient {a['predictor'].S_low.coeff:.4g}")
+f0 = first_guess_bandwidth(S_w / J**2, S_v, 3)
+f_pred = spread_geometric(f0, 2.0, 3)
+pr = design_predictor(em, f=f_pred)
+law = design_control_law(em, f=spread_geometric(2 * f0, 1.5, 2))
+rg = design_reference_generator(em, f=spread_geometric(0.5 * f0, 1.5, 2))
+ctrl = assemble_controller(pr, law, rg, name="emc_axis")
+print(f"first-guess predictor bandwidth: {f0 * 1e3:.2f} mHz; predictor poles at {np.round(f_pred * 1e3, 2)} mHz")
+print("predictor gains L =", pr.L.ravel(), " control gains K =", law.K.ravel())
+print("requested eigenvalues", np.round(pr.placement.requested, 6))
+print("achieved eigenvalues ", np.round(pr.placement.achieved.real, 6))
 
 # %% [markdown]
-# ## A predictor pushed 6x faster
+# ## 3. Sensitivities: S (disturbance rejection) and V = I - S (noise transmission)
+# $S$ rises with the slope of the disturbance model order below the bandwidth; $V$ rolls off above it.
+# The asymptotes are the design's signature.
 
 # %%
-dp = study.design(cfg, cfg.push * f0)
-ap = study.analyse(cfg, dp, f)
-print(f"pushed: eta = {ap['stab'].eta:.1f} at {ap['stab'].worst_frequency:.3f} Hz; violated bands {ap['stab'].violated_bands}")
-print(f"pushed: unstable poles {ap['exact'].n_unstable} (eigenvalues: {ap['n_eig']})")
+f = frequency_grid(T, 1e-4, 800)
+nom = nominal_plant(em)
+ls = loop_sensitivity(ctrl, nom, f)
+sp = predictor_sensitivity(pr, f)
+fig = plot_sensitivity([ls, sp], labels=["whole loop", "predictor"])
+print(f"S low-frequency asymptote: order {sp.S_low.order}, coefficient {sp.S_low.coeff:.4g}")
 
 # %% [markdown]
-# ## Performance and a short simulation with the true plant
+# ## 4. The stability inequality against the neglected dynamics
+# $\eta(f) = |V(f)|\,|\partial P(f)| < 1$ at every frequency, with $\partial P$ the fractional model error
+# of the appendage mode and of the latency (Sec 14.6).
 
 # %%
-print(f"tracking performance margin {a['perf_track'].margin_db:.2f} dB, prediction {a['perf_pred'].margin_db:.2f} dB")
-sim = study.simulate(cfg, d, 3000, np.random.default_rng(1))
-print(f"tracking error RMS after 100 s: {np.std(sim['track_err'][1000:]) / study.ARCSEC:.2f} arcsec")
-ctrl = d["controller"]
-print("Controller", ctrl.name, "states", ctrl.states, "delay_steps", ctrl.delay_steps)
+unc = [resonance_uncertainty(f_mode, zeta, mu), delay_uncertainty(latency)]
+stab = stability_inequality(ls, unc)
+print(f"stability inequality: eta = {stab.eta:.3f} at {stab.worst_frequency:.3f} Hz, margin {stab.margin:.3f}")
+ls_fast = loop_sensitivity(
+    assemble_controller(
+        design_predictor(em, f=spread_geometric(6 * f0, 2.0, 3)),
+        design_control_law(em, f=spread_geometric(12 * f0, 1.5, 2)),
+        rg, name="emc_axis_fast",
+    ),
+    nom, f,
+)  # fmt: skip
+stab_fast = stability_inequality(ls_fast, unc)
+print(f"predictor 6x faster: eta = {stab_fast.eta:.2f} at {stab_fast.worst_frequency:.3f} Hz (violated: {stab_fast.eta >= 1})")
+assert stab.eta < 1 < stab_fast.eta
+fig = plot_stability([stab, stab_fast], ["nominal bandwidth", "6x faster"])
+
+# %% [markdown]
+# ## 5. The performance inequality
+# The tracking-error PSD predicted through the closed loop, from the star-tracker noise and from the
+# random-walk torque, against the requirement on the band.
+
+# %%
+cl = closed_loop(ctrl, nom)
+Hn = cl.freqresp(["n_theta_meas"], ["theta_meas"], f)
+Hd = cl.freqresp(["d_0_in"], ["theta_meas"], f)
+S_tau = S_w / (2 * np.sin(np.pi * f * T) / T) ** 2
+perf = performance_inequality(f, [(Hn, S_v), (Hd, S_tau)], req**2, band)
+print(f"tracking performance margin {perf.margin_db:.2f} dB (positive: the requirement holds)")
+fig = plot_performance(perf, unit="rad^2/Hz")
+plt.show()

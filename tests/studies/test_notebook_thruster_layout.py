@@ -17,4 +17,6 @@ def test_thruster_layout_notebook_runs(tmp_path):
     )
     client.execute()
     out = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
-    assert "runtime vs cvxpy" in out and "worst-case largest thrust" in out
+    assert "runtime vs cvxpy" in out and "worst-case largest thrust" in out and "vertex LPs on the synthesised layout" in out
+    n_png = sum("image/png" in o.get("data", {}) for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
+    assert n_png >= 3
