@@ -6,7 +6,7 @@ Ephemerides, all geocentric and geometric (no light time, no aberration: 20 arcs
 GCRF:
 
 - :func:`sun_position_erfa`, :func:`moon_position_erfa` (numeric): ERFA ``epv00`` (VSOP2000-based Earth
-  ephemeris, ~5e-7 AU) and ``moon98`` (Meeus's simplified ELP-2000/82: ~10 arcsec, a few km).
+  ephemeris) and ``moon98`` (Meeus's truncated ELP-2000/82); their accuracies are in the SOFA documentation.
 - :func:`sun_position` (CasADi and numpy, for dynamics): the Astronomical Almanac low-precision formulae
   of Vallado (2013), Algorithm 29 (mean longitude ``280.460 + 36000.771 T``, mean anomaly ``357.5291092 +
   35999.05034 T`` deg, two equation-of-centre terms, distance to 1e-5 AU) written in the **J2000
@@ -185,8 +185,8 @@ def sun_position_erfa(jd_tt) -> np.ndarray:
 
     Notes
     -----
-    ``-p_helio(Earth)`` of SOFA ``iauEpv00`` (BCRS axes = ICRS, which the GCRF shares); error ~5e-7 AU
-    (0.1 arcsec) over 1900-2100. Canuto et al. (2018), Sec 4.3.
+    ``-p_helio(Earth)`` of SOFA ``iauEpv00`` (BCRS axes = ICRS, which the GCRF shares; a fit to
+    VSOP2000 valid 1900-2100 at the km level). Canuto et al. (2018), Sec 4.3.
     """
     pvh, _ = erfa.epv00(_jd_tt(jd_tt), 0.0)
     return -np.asarray(pvh["p"]) * AU
@@ -207,7 +207,7 @@ def moon_position_erfa(jd_tt) -> np.ndarray:
     Notes
     -----
     SOFA ``iauMoon98``: Meeus (1998) Ch 47, the simplified ELP-2000/82 of Chapront-Touze & Chapront, in
-    the GCRS (~10 arcsec in longitude, 3 arcsec in latitude, 5 km in distance). Canuto et al. (2018),
+    the GCRS (accuracy: SOFA documentation; compared with astropy's fuller series in the tests). Canuto et al. (2018),
     Sec 4.2 (the Moon as a gravitating body) and Sec 4.3.
     """
     pv = erfa.moon98(_jd_tt(jd_tt), 0.0)
