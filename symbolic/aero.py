@@ -40,7 +40,8 @@ def atmosphere_relative_velocity(r_BN_N, v_BN_N, omega_earth: float = OMEGA_EART
     Parameters
     ----------
     r_BN_N, v_BN_N : array_like or casadi, shape ``(3,)`` or ``(n, 3)``
-        Inertial position [m] and velocity [m/s]; frame N has its z axis along the Earth's spin axis.
+        Inertial position [m] and velocity [m/s], frame N (GCRF); the atmosphere turns about the N z axis
+        (the 0.15 deg between it and the Earth's pole in 2026 is neglected: about 1.3 m/s, 2e-4 of the relative velocity in LEO).
     omega_earth : float
         Earth rotation rate [rad/s] (keyword, static).
 

@@ -1,7 +1,7 @@
 """Orbital dynamics (Canuto et al. 2018, Ch 3): two-body model, elements, Kepler, Lambert, flyby.
 
-Frames and names: N is an inertial frame centred on the attracting body (for the Earth: ECI with z along
-the rotation axis). ``r_BN_N``, ``v_BN_N`` are the position [m] and velocity [m/s] of the body B relative
+Frames and names: N is an inertial frame centred on the attracting body (for the Earth: the GCRF of
+:mod:`~emcraft.symbolic.frames`, whose z axis is the rotation axis to 0.15 deg in 2026). ``r_BN_N``, ``v_BN_N`` are the position [m] and velocity [m/s] of the body B relative
 to the centre, in N components. Angles are in radians.
 
 Classical elements (``COE_NAMES``): ``coe = (p, e, i, raan, argp, nu)``, with the semi-latus rectum
