@@ -631,6 +631,7 @@ def design_predictor(
     Ln=None,
     Ln_mask=None,
     An_mask=None,
+    rtol: float = 1e-6,
 ) -> Predictor:
     """Place the prediction-error eigenvalues with a static or dynamic noise estimator.
 
@@ -661,6 +662,8 @@ def design_predictor(
         Free entries of ``An`` (shape ``(nn, nn)``): placed gains added to the nominal ``An``, so the book's
         estimator forms with their own free poles (e.g. ``xn(i+1) = (1 - beta) xn + ...`` with ``An = [[1]]``
         and ``An_mask = [[1]]``: the placed gain is ``-beta``) are written as they are.
+    rtol : float
+        Largest accepted relative eigenvalue error (:func:`~emcraft.design.poles.place`).
 
     Returns
     -------
@@ -730,7 +733,7 @@ def design_predictor(
             f"in Ln, {Anfree.numel()} in An); add noise channels or estimator states (or free An entries: "
             "An_mask) until they are at least equal"
         )
-    res = place(Acl, free, g, what="predictor", states=_loop_states(em, nn))
+    res = place(Acl, free, g, what="predictor", states=_loop_states(em, nn), rtol=rtol)
     x = res.values
     k1, k2 = Lfree.numel(), Lfree.numel() + Nfree.numel()
     k3 = k2 + Lnfree.numel()
@@ -1118,6 +1121,7 @@ def design_dynamic_predictor(
     mapping: str = "linear",
     L_mask=None,
     structure: str = "auto",
+    rtol: float = 1e-6,
 ) -> Predictor:
     """State predictor with an automatically built (static or dynamic) noise estimator, poles placed.
 
@@ -1137,6 +1141,8 @@ def design_dynamic_predictor(
     L_mask : array_like of bool, optional
         Free entries of the static gain ``L`` (shape ``(nw, ny)``, default all).
     structure : {"auto", "static", "integral", "free-pole"}
+    rtol : float
+        Largest accepted relative eigenvalue error (:func:`~emcraft.design.poles.place`).
 
     Returns
     -------
@@ -1168,7 +1174,7 @@ def design_dynamic_predictor(
             f"nn = {st.nn} estimator states; {st.rule}); got {g.size} poles, give {st.order}"
         )
     Acl, free, parts = _estimator_loop(em, st)
-    res = place(Acl, free, g, what="predictor", states=_loop_states(em, st.nn))
+    res = place(Acl, free, g, what="predictor", states=_loop_states(em, st.nn), rtol=rtol)
     L, Nn, Lnv, An_ = (np.asarray(v.full()) for v in ca.Function("estimator_gains", [free], list(parts))(res.values))
     L, Nn, Lnv, An_ = (
         L.reshape(em.nw, em.ny),
@@ -1302,6 +1308,7 @@ def design_control_law(
     Cz=None,
     Cdz=None,
     h_nom: ca.Function | None = None,
+    rtol: float = 1e-6,
 ) -> ControlLaw:
     """State feedback by asymptotic pole placement plus the (Q, P) disturbance rejection.
 
@@ -1315,13 +1322,16 @@ def design_control_law(
         Alternatively pole frequencies [Hz].
     mapping : {"linear", "exp"}
     K_mask : array_like of bool, optional
-        Free entries of ``K`` (required when ``nu > 1``: the free entries must number ``nc``).
+        Free entries of ``K`` (default all: several commands give a well-conditioned choice; a
+        block-diagonal mask places decoupled axes one by one).
     Cz, Cdz : array_like, optional
         Controlled output ``z = Cz xc + Cdz xd`` for the rejection equations (default the measured output
         ``Cc, Cd``). Pass ``Cdz = 0`` when ``Cd`` holds measurement errors (sensor bias) that must not be
         "rejected" from the true output.
     h_nom : casadi.Function, optional
         Known nonlinear term ``xc -> (nu,)`` cancelled by the command (e.g. gyroscopic torque).
+    rtol : float
+        Largest accepted relative eigenvalue error (:func:`~emcraft.design.poles.place`).
 
     Returns
     -------
@@ -1340,7 +1350,7 @@ def design_control_law(
 
     nc, nd = em.nc, em.nd
     g = _as_gamma(em.T, gamma, f, mapping, nc, "design_control_law")
-    K, res = place_state_feedback(em.Ac, em.Bc, g, K_mask, states=list(em.controllable_states))
+    K, res = place_state_feedback(em.Ac, em.Bc, g, K_mask, states=list(em.controllable_states), rtol=rtol)
     Cz_ = em.Cc if Cz is None else check_finite("Cz", Cz).reshape(-1, nc)
     Cdz_ = (
         (em.Cd if Cz is None else np.zeros((Cz_.shape[0], nd)))
@@ -1401,6 +1411,7 @@ def design_reference_generator(
     outputs: Sequence[str] | None = None,
     Cz=None,
     K_mask=None,
+    rtol: float = 1e-6,
 ) -> ReferenceGenerator:
     """Reference generator: a smooth, dynamically feasible ``(x_ref, u_ref)`` toward a target output.
 
@@ -1416,6 +1427,8 @@ def design_reference_generator(
         Explicit tracked-output matrix ``(nz, nc)`` instead of ``outputs``.
     K_mask : array_like of bool, optional
         Free entries of ``Kr`` (multi-input).
+    rtol : float
+        Largest accepted relative eigenvalue error (:func:`~emcraft.design.poles.place`).
 
     Returns
     -------
@@ -1446,7 +1459,7 @@ def design_reference_generator(
     nz = Cz_.shape[0]
     g = _as_gamma(em.T, gamma, f, mapping, nc, "design_reference_generator")
     Kr, res = place_state_feedback(
-        em.Ac, em.Bc, g, K_mask, what="reference generator", states=list(em.controllable_states)
+        em.Ac, em.Bc, g, K_mask, what="reference generator", states=list(em.controllable_states), rtol=rtol
     )
     Mss = np.block([[em.Ac - np.eye(nc), em.Bc], [Cz_, np.zeros((nz, nu))]])
     rhs = np.vstack([np.zeros((nc, nz)), np.eye(nz)])

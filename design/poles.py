@@ -809,6 +809,13 @@ def place(
                     "Check controllability/observability of the loop and which entries are free (two gains that "
                     "only appear as a product, e.g. N and Ln of one estimator state: fix one)"
                 )
+            if best is not None and best[0] < 1e-2:
+                raise DesignError(
+                    f"the {what} placement{sub} reached the poles only to a relative eigenvalue error of "
+                    f"{best[0]:.3g} > rtol {rtol:g}: the eigenvalues of this loop are that sensitive to round-off "
+                    "(long chains, clustered poles). Accept it with rtol= (place, place_state_feedback), or "
+                    "spread the poles, or shorten the loop"
+                )
             err = "no candidate" if best is None else f"best relative eigenvalue error {best[0]:.3g}"
             raise DesignError(
                 f"the {what} structure cannot reach the requested poles{sub}: no method (linear, eigenstructure, "
