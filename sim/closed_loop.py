@@ -100,7 +100,7 @@ def _rows(v, a: int, b: int):
     return v[a:b] if b > a else ca.SX(0, 1)
 
 
-class _Buffered:
+class BufferedFunction:
     """A CasADi Function evaluated on preallocated numpy buffers (``Function.buffer``), no DM per call.
 
     A call through ``Function.__call__`` converts every argument to a DM and every result back (about
@@ -120,6 +120,7 @@ class _Buffered:
         # an SX Function evaluated by the virtual machine cannot fail; generated code returns a flag
         self._check = f.class_name() != "SXFunction"
         self._fb, self._eval = f.buffer()
+        self._keep: dict = {}  # arrays bound by address: referenced here so they outlive the binding
         self.args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
         self.res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
         for i, a in enumerate(self.args):
@@ -128,12 +129,29 @@ class _Buffered:
             self._fb.set_res(i, memoryview(r))
 
     def bind_arg(self, i: int, a: np.ndarray) -> None:
-        """Read input ``i`` from the C-contiguous float array ``a`` (``f.nnz_in(i)`` values, column-major)."""
-        self._fb.set_arg(i, memoryview(a.reshape(-1)))
+        """Read input ``i`` from the C-contiguous float64 array ``a`` (``f.nnz_in(i)`` values, column-major).
+
+        The array is kept referenced until rebound (CasADi holds only its address).
+        """
+        self._fb.set_arg(i, memoryview(self._flat(a, self.f.nnz_in(i), f"input {i}")))
+        self._keep[("arg", i)] = a
 
     def bind_res(self, i: int, a: np.ndarray) -> None:
-        """Write output ``i`` into the C-contiguous float array ``a`` (``f.nnz_out(i)`` values)."""
-        self._fb.set_res(i, memoryview(a.reshape(-1)))
+        """Write output ``i`` into the C-contiguous float64 array ``a`` (``f.nnz_out(i)`` values)."""
+        self._fb.set_res(i, memoryview(self._flat(a, self.f.nnz_out(i), f"output {i}")))
+        self._keep[("res", i)] = a
+
+    def release(self) -> None:
+        """Drop the references to the bound arrays (bind every input and output again before :meth:`run`)."""
+        self._keep.clear()
+
+    def _flat(self, a: np.ndarray, n: int, what: str) -> np.ndarray:
+        if not isinstance(a, np.ndarray) or a.dtype != np.float64 or not a.flags.c_contiguous or a.size != n:
+            raise ShapeError(
+                f"{self.f.name()} {what}: expected a C-contiguous float64 array of {n} values, got "
+                f"{getattr(a, 'dtype', type(a).__name__)} of shape {getattr(a, 'shape', '?')}"
+            )
+        return a.reshape(-1)  # a view: the buffer is the array's own memory
 
     def run(self) -> None:
         """Evaluate on the bound buffers."""
@@ -954,11 +972,16 @@ class ClosedLoop:
         x, xs, ym, z = st["x"], st["xs"], st["ym"], st["z"]
         buf, u_app, u_cmd, out = st["buf"], st["u_app"], st["u_cmd"], st["out"]
         # every CasADi component is called on preallocated buffers (no DM conversion per tick)
-        output, truth_step, delivered = _Buffered(tr.output), _Buffered(self.truth_step), _Buffered(self.delivered)
+        output, truth_step, delivered = (
+            BufferedFunction(tr.output),
+            BufferedFunction(self.truth_step),
+            BufferedFunction(self.delivered),
+        )
         sens_fns = [
-            (_Buffered(s.model.output), _Buffered(s.model.dynamics) if s.model.nx else None) for s in self.sensors
+            (BufferedFunction(s.model.output), BufferedFunction(s.model.dynamics) if s.model.nx else None)
+            for s in self.sensors
         ]
-        ctrl = _Buffered(c.step) if is_ca else None
+        ctrl = BufferedFunction(c.step) if is_ca else None
         sizes = [len(self.channels[g]) for g in GROUPS]
         rows = np.empty((n_steps // log_every, int(sum(sizes))))
         cols = [slice(a, b) for a, b in zip(np.cumsum([0] + sizes[:-1]), np.cumsum(sizes))]
@@ -1285,7 +1308,7 @@ class ClosedLoop:
             nf, r0 = n // log_every, i0 // log_every
             key = ("buffered", nf, log_every, compiled)
             if key not in self._cache:  # allocating the work vectors of a long chunk takes ~0.1 s: once
-                self._cache[key] = _Buffered(self.chunk_function(nf, log_every, compiled))
+                self._cache[key] = BufferedFunction(self.chunk_function(nf, log_every, compiled))
             b = self._cache[key]
             L = rows[r0 : r0 + nf]
             for k, a in enumerate((carry, clock, W, R, P)):
@@ -1300,6 +1323,7 @@ class ClosedLoop:
                     f"{self.name}: the loop went non-finite between t = {max(t0, tb - log_every * self.T):g} s and "
                     f"t = {tb:g} s (seed {seed}); check the gains, the initial state and the step size"
                 )
+            b.release()  # every argument is bound again before the next evaluation
             carry, carry_next = carry_next, carry
             report_progress(self.name, i0 + n, n_steps)
         return rows
@@ -1356,6 +1380,7 @@ def _rebuild_loop(args: dict) -> ClosedLoop:
 
 __all__ = [
     "GROUPS",
+    "BufferedFunction",
     "Sensor",
     "PythonController",
     "ClosedLoop",

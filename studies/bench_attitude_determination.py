@@ -23,6 +23,7 @@ from ..sim.plots import save as save_figure
 from ..symbolic import determination as D
 from ..symbolic.attitude import dcm_from_quat, quat_error, rotvec_from_quat
 from ..symbolic.rotation_interop import align_vectors_q
+from .benchutil import record_load
 from .framework import StudyResult, best_time, claim
 
 NAME = "bench-attitude-determination"
@@ -80,6 +81,7 @@ def run(cfg: Config) -> StudyResult:
     """
     rng = np.random.default_rng(cfg.seed)
     res = StudyResult()
+    record_load(res, "start")
     q, b, r, w = _problems(cfg, cfg.n_batch, rng)
     nc = min(cfg.n_calls, cfg.n_batch)
 
@@ -118,6 +120,7 @@ def run(cfg: Config) -> StudyResult:
     print("\n".join(lines))
     res.data["per_solve"] = per_solve
     res.data["scipy"] = t_scipy_call
+    record_load(res, "end")
     return res
 
 

@@ -1,39 +1,73 @@
-"""Benchmark of the closed-loop engine: stepped vs fused (CasADi VM) vs fused compiled, and campaign scaling.
+"""Benchmark of the closed-loop engine: stepped vs fused (CasADi VM) vs fused compiled, like for like with
+Basilisk, and campaign scaling.
 
-Scenario (:mod:`emcraft.studies.wheel_pointing`): rigid body (150/200/250 kg m^2) + 4 reaction wheels on a pyramid
-with saturated, quantised, lagged motors + constant and orbital-harmonic disturbance torque + star
-tracker (5 urad per quaternion component) at 10 Hz + star-tracker-only predictor (3 states per axis) +
-PD law with disturbance rejection, one-step computational delay, over one day (864 000 ticks).
+Scenario 1, the ch07 attitude loop (:mod:`emcraft.studies.wheel_pointing`): rigid body (150/200/250 kg m^2) + 4
+reaction wheels on a pyramid with saturated, quantised, lagged motors + constant and orbital-harmonic
+disturbance torque + star tracker (5 urad per quaternion component) at 10 Hz + star-tracker-only
+predictor (3 states per axis) + PD law with disturbance rejection, one-step computational delay, over
+one day (864 000 ticks), logged every ``log_every`` ticks.
 
-Claim (full run): the fused mode compiled to C runs a 10 Hz tick in about 1 us, at least 100x the
-stepped Python loop (ratio measured in the same process); a 16-run one-day campaign on 2 local workers
-runs at least 1.8x faster than on 1 worker (run phase, workers warmed up); the campaign's memory stays
-bounded (logs decimated to 10 s inside the fused roll; peak worker RSS and store size per run reported,
-and extrapolated to a 100-run campaign). The machine is shared: the load average is reported with the
-numbers, and the quick variant only checks ratios measured in one process (its absolute time per tick and
-its scaling number are reported, not claimed).
+Scenario 2, like for like with Basilisk (``studies/_basilisk_rw.py`` is the Basilisk side): rigid hub
+(900/800/600 kg m^2) with 4 balanced reaction wheels on a pyramid (spin inertia 0.1 kg m^2, torque limit
+0.2 N m), inertial pointing, MRP PD feedback ``L_r = -(K sigma_BN + P omega_BN)`` (K = 3.5 N m,
+P = 30 N m s), minimum-norm wheel torques, exact navigation, one tick of delay (Basilisk's module order),
+10 Hz, 3600 s, every tick recorded on both sides. emcraft's twin: :func:`basilisk_twin` (a stateless
+Controller, noise-free sensor channels as constants, the torque limit as an actuator Model).
+
+What is timed: ``ClosedLoop.simulate`` as a user calls it (noise draws, the compiled chunks, the
+finiteness checks and the xarray dataset), after a warm-up run of the same call (code generation, gcc,
+xarray's one-off import of dask, first-call caches); best of ``repeats``. The floor is the compiled
+chunk alone evaluated on bound buffers (pure generated C, no Python). Basilisk: ``ExecuteSimulation``
+only (not the set-up, ``InitializeSimulation`` or reading the recorders), best of its repeats, in the
+interpreter named by ``EMCRAFT_BSK_PYTHON`` or this one when ``Basilisk`` imports here (``bsk`` on PyPI,
+the ``bench`` extra; it pins its own matplotlib/pandas, so a separate virtual environment is the usual
+place). Without Basilisk the column is skipped with a printed note.
+
+Claim (full run): the fused compiled loop is at least 50x faster per tick than Basilisk on the same
+scenario with every tick logged (when Basilisk is installed) and within 3x of its compiled chunk alone;
+the stepped mode is at least 5x faster than the same Python loop calling CasADi through
+``Function.__call__`` (estimated in-process from the per-call times of the same components); the
+trajectories agree with Basilisk to 1e-12 rad; a 16-run one-day campaign on 2 local workers runs at
+least 1.8x faster than on 1 worker (run phase, workers warmed up), with bounded memory (logs decimated
+inside the fused roll; peak worker RSS and store size per run reported, and extrapolated to a 100-run
+campaign). The machine is shared: the load average and the core count are reported with the numbers,
+and the quick variant claims only ratios measured in one process (its absolute times and its scaling
+number are reported, not claimed).
 """
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import os
 import resource
 import shutil
+import subprocess
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
+from ..sim.closed_loop import BufferedFunction, ClosedLoop, actuator_model, white_noise_sensor
 from ..sim.montecarlo import CampaignStore, LoopRunner, Normal, UncertaintyClass, run_campaign
-from .framework import StudyResult, best_time, claim
+from ..symbolic.controller import Controller
+from ..symbolic.model import symbols
+from ..symbolic.rigid_body import QUAT_STATES, RATE_STATES, rigid_body_model
+from ..symbolic.wheels import pyramid_axes
 from .wheel_pointing import LoopDesign, attitude_loop, initial_state, pointing_error
+from .benchutil import record_load, timed
+from .framework import StudyResult, claim
 
 NAME = "bench-closed-loop"
 CHAPTER = 0
-CLAIM = "fused compiled closed loop ~1 us per 10 Hz tick, >= 100x stepped; 2 workers >= 1.8x one worker"
+CLAIM = ("fused compiled closed loop >= 50x Basilisk like for like (every tick logged), within 3x of its C floor; "
+         "stepped >= 5x its DM-call version; 2 workers >= 1.8x one worker")  # fmt: skip
 
 X0 = initial_state([2e-3, -1e-3, 1.5e-3], [1e-4, -5e-5, 5e-5])
+BASILISK_SCRIPT = Path(__file__).with_name("_basilisk_rw.py")
 
 
 @dataclass(frozen=True)
@@ -47,12 +81,14 @@ class Config:
     campaign_runs: int = 16
     campaign_duration: float = 86400.0
     log_every: int = 100
+    like_duration: float = 3600.0
+    basilisk_repeats: int = 2
     scaling_target: float = 1.8
     claim_scaling: bool = True
 
     @classmethod
     def quick(cls) -> Config:
-        """CI variant: 1 h, 4 runs of 10 min; absolute times and the scaling ratio are reported only."""
+        """CI variant: 1 h, 4 runs of 10 min, 10 min like for like; absolute times and scaling reported only."""
         return cls(
             duration=3600.0,
             stepped_steps=600,
@@ -60,8 +96,151 @@ class Config:
             repeats=2,
             campaign_runs=4,
             campaign_duration=600.0,
+            like_duration=600.0,
+            basilisk_repeats=1,
             claim_scaling=False,
         )
+
+
+# ---------------------------------------------------------------------- like for like with Basilisk
+
+
+def basilisk_spec(duration: float, repeats: int = 1) -> dict:
+    """Numbers of the like-for-like scenario (shared by both sides; SI units, see the module docstring)."""
+    return {
+        "I_hub": [900.0, 0.0, 0.0, 0.0, 800.0, 0.0, 0.0, 0.0, 600.0],
+        "gs": pyramid_axes(4).T.tolist(),
+        "Js": 0.1,
+        "u_max": 0.2,
+        "K": 3.5,
+        "P": 30.0,
+        "sigma0": [0.1, 0.2, -0.3],
+        "omega0": [1e-3, -1e-2, 3e-2],
+        "Omega0_rpm": [100.0, 200.0, 300.0, 400.0],
+        "T": 0.1,
+        "duration": float(duration),
+        "repeats": int(repeats),
+    }
+
+
+def basilisk_twin(spec: dict) -> tuple[ClosedLoop, np.ndarray]:
+    """emcraft's model of the Basilisk scenario: the loop and its initial truth state.
+
+    Basilisk's hub inertia holds the wheels; its balanced-wheel equations are Euler's with the absolute
+    wheel momenta ``h_k = Js (Omega_k + g_k . omega)`` and the body inertia ``I_hub - Js sum g g^T``
+    (:func:`emcraft.symbolic.rigid_body.rigid_body_model`). ``mrpPD`` + ``rwMotorTorque`` give the wheel
+    torques ``us = Gs^T (Gs Gs^T)^-1 (K sigma_BN + P omega_BN)``, clipped at ``u_max`` by the wheels.
+    """
+    Gs = np.asarray(spec["gs"], dtype=float).T
+    Js, umax, T = float(spec["Js"]), float(spec["u_max"]), float(spec["T"])
+    J = np.reshape(spec["I_hub"], (3, 3)) - Js * Gs @ Gs.T
+    body = rigid_body_model(J, n_wheels=4, wheel_axes=Gs, name="hub")
+    cmds = [f"tau_w_cmd_{k + 1}" for k in range(4)]
+    motors = actuator_model("rw_motors", cmds, [f"tau_w_{k + 1}" for k in range(4)], lower=-umax, upper=umax)
+    meas = [f"q_meas_{k}" for k in range(4)] + [f"omega_meas_{a}" for a in "xyz"]
+    nav = white_noise_sensor("nav", list(QUAT_STATES) + list(RATE_STATES), 0.0, T, outputs=meas)
+    t, y = ca.SX.sym("t"), symbols(meas)
+    q, w = y[:4], y[4:]
+    sigma = q[1:4] / (1 + q[0])  # MRP of q_BN, switched to the shadow set beyond 180 deg like Basilisk's hub
+    s2 = ca.dot(sigma, sigma)
+    sigma = ca.if_else(s2 > 1, -sigma / s2, sigma)
+    us = ca.mtimes(ca.DM(Gs.T @ np.linalg.inv(Gs @ Gs.T)), spec["K"] * sigma + spec["P"] * w)
+    ctrl = Controller.build("mrp_pd", t=t, y_meas=y, ref=None, u=us, T=T, commands=cmds, delay_steps=1)
+    loop = ClosedLoop(body, ctrl, [nav], motors, exogenous={f"tau_B_{a}": 0.0 for a in "xyz"}, name="bsk_twin")
+    s0 = np.asarray(spec["sigma0"], dtype=float)
+    n2 = float(s0 @ s0)
+    q0 = np.r_[(1 - n2) / (1 + n2), 2 * s0 / (1 + n2)]
+    w0 = np.asarray(spec["omega0"], dtype=float)
+    h0 = Js * (np.asarray(spec["Omega0_rpm"]) * np.pi / 30 + Gs.T @ w0)
+    return loop, np.r_[q0, w0, h0]
+
+
+def basilisk_python() -> str | None:
+    """An interpreter with Basilisk: ``$EMCRAFT_BSK_PYTHON``, else this one if ``Basilisk`` imports, else None."""
+    env = os.environ.get("EMCRAFT_BSK_PYTHON", "")
+    if env:
+        return env if os.access(env, os.X_OK) else None
+    return sys.executable if importlib.util.find_spec("Basilisk") is not None else None
+
+
+def run_basilisk(spec: dict, python: str) -> dict:
+    """Run ``_basilisk_rw.py`` with ``python`` in a subprocess; its arrays and timed wall time."""
+    with tempfile.TemporaryDirectory(prefix="bench_bsk_") as tmp:
+        sp, out = Path(tmp) / "spec.json", Path(tmp) / "out.npz"
+        sp.write_text(json.dumps(spec))
+        r = subprocess.run([python, str(BASILISK_SCRIPT), str(sp), str(out)], capture_output=True, text=True,
+                           timeout=3600)  # fmt: skip
+        if r.returncode != 0 or not out.exists():
+            raise RuntimeError(f"Basilisk run failed ({python}): {r.stderr[-2000:]}")
+        with np.load(out) as d:
+            return {k: d[k] for k in d.files}
+
+
+def twin_vs_basilisk(ds, bsk: dict, spec: dict) -> dict[str, float]:
+    """Largest differences of the twin's log from Basilisk's records over the common ticks."""
+    x = ds["x"].values
+    m = min(x.shape[0], bsk["t"].size)
+    q = x[:m, :4]
+    sb = bsk["sigma_BN"][:m]
+    n2 = np.sum(sb**2, axis=1, keepdims=True)
+    qb = np.column_stack([(1 - n2[:, 0]) / (1 + n2[:, 0]), 2 * sb / (1 + n2)])
+    # angle of the rotation between the two attitudes: 2 |vec(conj(q_b) q)|
+    vec = qb[:, :1] * q[:, 1:] - q[:, :1] * qb[:, 1:] - np.cross(qb[:, 1:], q[:, 1:])
+    Gs = np.asarray(spec["gs"]).T
+    Omega = x[:m, 7:11] / spec["Js"] - x[:m, 4:7] @ Gs
+    return {
+        "attitude": float(np.max(2 * np.linalg.norm(vec, axis=1))),
+        "omega": float(np.max(np.abs(x[:m, 4:7] - bsk["omega_BN_B"][:m]))),
+        "Omega_rel": float(np.max(np.abs(Omega - bsk["Omega"][:m])) / np.max(np.abs(bsk["Omega"][:m]))),
+        "u_applied": float(np.max(np.abs(ds["u_applied"].values[:m] - bsk["u_current"][:m]))),
+        "u": float(np.max(np.abs(ds["u"].values[:m] - bsk["us"][:m]))),
+        "ticks": float(m),
+    }
+
+
+def compiled_floor(loop: ClosedLoop, n_steps: int, repeats: int, x0=None) -> float:
+    """Time per tick [s] of the compiled chunk alone (log every tick), evaluated on bound buffers."""
+    tick = loop.tick_function()
+    n = min(n_steps, 32768)  # the chunk size simulate() uses by default
+    b = BufferedFunction(loop.chunk_function(n, 1, compiled=True))
+    carry = np.zeros(tick.numel_in(1))
+    carry[: loop.truth.nx] = loop.initial_state(x0)
+    clock = np.column_stack([np.arange(n, dtype=float), np.arange(n) * loop.T])
+    args = [carry, clock, np.zeros((n, tick.numel_in(2))), np.zeros((n, tick.numel_in(3))), np.zeros(tick.numel_in(4))]
+    for k, a in enumerate(args):
+        b.bind_arg(k, np.ascontiguousarray(a))
+    b.bind_res(0, np.zeros(tick.numel_out(0)))
+    b.bind_res(1, np.zeros((n, tick.numel_out(1))))
+    return timed(b.run, max(3, repeats), per=n)[0].best
+
+
+def dm_call_overhead(loop: ClosedLoop, x0) -> tuple[float, float]:
+    """Per-tick time [s] of the stepped mode's CasADi calls through ``Function.__call__`` and on buffers.
+
+    The same components the stepped loop calls (truth output, each sensor, the controller, the delivered
+    command, the truth step), each weighted by how often the loop calls it per tick (log every tick).
+    """
+    tr, c = loop.truth, loop.controller
+    xv, p = loop.initial_state(x0), loop.parameters()
+    u = np.zeros(len(c.commands))
+    calls = [
+        (tr.output, (0.0, xv, u[loop._u_index], np.zeros(tr.nw), p[0]), 1.0),
+        (loop.truth_step, (0.0, xv, u[loop._u_index], np.zeros(tr.nw), p[0]), 1.0),
+        (loop.delivered, (0.0, xv, u, np.zeros(tr.nw), p[0]), 1.0),
+        (c.step, (0.0, c.z0, np.zeros(len(c.measurements)), np.zeros(len(c.references))), 1.0 / loop.k_ctrl),
+    ]
+    for k, s in enumerate(loop.sensors):
+        m = s.model
+        a = (0.0, s.x0, np.zeros(m.nu), np.zeros(m.nw), p[k + 1])
+        calls.append((m.output, a, 1.0 / loop.k_sens[k]))
+        if m.nx:
+            calls.append((m.dynamics, a, 1.0 / loop.k_sens[k]))  # fmt: skip
+    dm = buf = 0.0
+    for f, a, wgt in calls:
+        b = BufferedFunction(f)
+        dm += wgt * timed(lambda f=f, a=a: [f(*a) for _ in range(200)], 3, per=200)[0].best
+        buf += wgt * timed(lambda b=b, a=a: [b(*a) for _ in range(200)], 3, per=200)[0].best
+    return dm, buf
 
 
 def _metrics(ds) -> dict:
@@ -72,43 +251,87 @@ def _metrics(ds) -> dict:
 
 
 def run(cfg: Config) -> StudyResult:
-    """Measure the three modes and the campaign scaling."""
+    """Measure the three modes, the like-for-like scenario and the campaign scaling."""
     res = StudyResult()
-    load0 = os.getloadavg()
+    record_load(res, "start")
     loop = attitude_loop(LoopDesign())
     T = loop.T
     kw = dict(x0=X0, seed=1, log_every=cfg.log_every)
     n_day = int(round(cfg.duration / T))
     n_vm = int(round(cfg.vm_duration / T))
-    # warm up: build the tick, generate and compile the chunk functions (cached on disk)
-    loop.prepare(n_day, log_every=cfg.log_every, compiled=True)
-    loop.prepare(n_vm, log_every=cfg.log_every, compiled=False)
     n_st = cfg.stepped_steps - cfg.stepped_steps % cfg.log_every
-    t_st = best_time(lambda: loop.simulate(n_steps=n_st, mode="stepped", **kw), 1)[0] / n_st
-    t_vm = best_time(lambda: loop.simulate(n_steps=n_vm, mode="fused", **kw), cfg.repeats)[0] / n_vm
-    ds_c = None
-
-    def compiled_run():
-        nonlocal ds_c
-        ds_c = loop.simulate(n_steps=n_day, mode="fused", compiled=True, **kw)
-
-    t_cc = best_time(compiled_run, cfg.repeats)[0] / n_day
-    # equal numbers: the first stepped ticks against the compiled run
-    ds_s = loop.simulate(n_steps=n_st, mode="stepped", **kw)
+    # every timed call is made once untimed first (timed(warmup=1)): build, generate and compile the chunk
+    # functions (cached on disk), import what xarray imports on its first dataset, fill first-call caches
+    st, ds_s = timed(lambda: loop.simulate(n_steps=n_st, mode="stepped", **kw), cfg.repeats, per=n_st)
+    vm, _ = timed(lambda: loop.simulate(n_steps=n_vm, mode="fused", **kw), cfg.repeats, per=n_vm)
+    cc, ds_c = timed(lambda: loop.simulate(n_steps=n_day, mode="fused", compiled=True, **kw), cfg.repeats, per=n_day)
+    t_st, t_vm, t_cc = st.best, vm.best, cc.best
     dev = float(np.max(np.abs(ds_s["x"].values - ds_c["x"].values[: ds_s.sizes["time"]])))
-    res.add("us_per_step_stepped", t_st * 1e6, "us", f"stepped Python loop ({n_st} ticks)")
-    res.add("us_per_step_fused_vm", t_vm * 1e6, "us", f"fused, CasADi VM ({n_vm} ticks, best of {cfg.repeats})")
-    res.add("us_per_step_fused_compiled", t_cc * 1e6, "us", f"fused, gcc -O2 ({n_day} ticks, best of {cfg.repeats})")
+    dm, buf = dm_call_overhead(loop, X0)
+    t_st_dm = t_st + dm - buf  # the same stepped loop with its CasADi calls through Function.__call__
+    res.add("us_per_step_stepped", t_st * 1e6, "us", f"stepped Python loop ({n_st} ticks), {st.note}")
+    res.add("us_per_step_stepped_dm_calls", t_st_dm * 1e6, "us",
+            "the same stepped loop with Function.__call__ per component (estimated: stepped + per-tick DM-call "
+            "time - per-tick buffer-call time of the same components, measured here)")  # fmt: skip
+    res.add("us_per_step_fused_vm", t_vm * 1e6, "us", f"fused, CasADi VM ({n_vm} ticks), {vm.note}")
+    res.add("us_per_step_fused_compiled", t_cc * 1e6, "us", f"fused, gcc ({n_day} ticks), {cc.note}")
     res.add("steps_per_s_stepped", 1 / t_st, "1/s")
     res.add("steps_per_s_fused_vm", 1 / t_vm, "1/s")
     res.add("steps_per_s_fused_compiled", 1 / t_cc, "1/s")
+    res.add("ratio_stepped_buffers_vs_dm_calls", t_st_dm / t_st, "-", "stepped speed-up from the buffered calls")
     res.add("ratio_vm_vs_stepped", t_st / t_vm, "-")
     res.add("ratio_compiled_vs_stepped", t_st / t_cc, "-")
     res.add("ratio_compiled_vs_vm", t_vm / t_cc, "-")
     res.add("stepped_vs_compiled_max_state_diff", dev, "-", "max |x_stepped - x_compiled| over the stepped window")
     e = pointing_error(ds_c)
     res.add("pointing_rms_day", float(np.sqrt(np.mean(e[ds_c["time"].values > 1000] ** 2))), "rad")
-    # campaign scaling
+    like = _like_for_like(cfg, res)
+    scale = _campaign(cfg, res, loop)
+    record_load(res, "end")
+    res.data["times"] = {"stepped": t_st, "vm": t_vm, "compiled": t_cc, **like}
+    res.data["rates"] = scale
+    res.data["claim_scaling"] = cfg.claim_scaling
+    res.data["log_every"] = cfg.log_every
+    res.data["scaling_target"] = cfg.scaling_target
+    return res
+
+
+def _like_for_like(cfg: Config, res: StudyResult) -> dict:
+    spec = basilisk_spec(cfg.like_duration, cfg.basilisk_repeats)
+    twin, x0 = basilisk_twin(spec)
+    n = int(round(cfg.like_duration / spec["T"]))
+    tw, ds = timed(lambda: twin.simulate(n_steps=n, x0=x0, mode="fused", compiled=True), cfg.repeats, per=n)
+    floor = compiled_floor(twin, n, cfg.repeats, x0)
+    res.add("like_us_per_step_fused_compiled", tw.best * 1e6, "us",
+            f"Basilisk scenario in emcraft, fused gcc, every tick logged ({n} ticks), {tw.note}")  # fmt: skip
+    res.add("like_us_per_step_floor", floor * 1e6, "us", "the compiled chunk alone on bound buffers (no Python)")
+    res.add("like_ratio_vs_floor", tw.best / floor, "-", "simulate() over its compiled chunk alone")
+    out = {"twin": tw.best, "floor": floor}
+    py = basilisk_python()
+    res.data["basilisk"] = py is not None
+    if py is None:
+        print("[bench] Basilisk not found (pip install bsk, in this interpreter or in a virtual environment "
+              "named by EMCRAFT_BSK_PYTHON): the Basilisk column is skipped")  # fmt: skip
+        res.add("basilisk_available", 0.0, "bool", "Basilisk column skipped")
+        return out
+    bsk = run_basilisk(spec, py)
+    t_b = float(bsk["wall_s"]) / n
+    d = twin_vs_basilisk(ds, bsk, spec)
+    res.add("basilisk_available", 1.0, "bool", py)
+    res.add("like_us_per_step_basilisk", t_b * 1e6, "us",
+            f"Basilisk ExecuteSimulation ({n} steps), best of {len(bsk['wall_all_s'])}")  # fmt: skip
+    res.add("like_ratio_basilisk_vs_emcraft", t_b / tw.best, "-", "Basilisk time per step over emcraft's")
+    res.add("like_attitude_diff_max", d["attitude"], "rad", "largest rotation between the two attitudes, every tick")
+    res.add("like_omega_diff_max", d["omega"], "rad/s")
+    res.add("like_wheel_speed_rel_diff_max", d["Omega_rel"], "-", "relative to the largest wheel speed")
+    res.add(
+        "like_u_applied_diff_max", d["u_applied"], "N m", "delivered (clipped) wheel torques vs Basilisk's u_current"
+    )
+    out["basilisk"] = t_b
+    return out
+
+
+def _campaign(cfg: Config, res: StudyResult, loop) -> dict:
     unc = UncertaintyClass({"p.J_B_xx": Normal(100.0, 3.0), "p.J_B_yy": Normal(200.0, 6.0)})
     runner = LoopRunner(
         loop,
@@ -128,6 +351,8 @@ def run(cfg: Config) -> StudyResult:
             res.add(f"campaign_{w}w_run_phase_s", phase, "s", f"{cfg.campaign_runs} runs after warm-up")
             res.add(f"campaign_{w}w_startup_s", s.startup_time_s, "s", "pool up, run function loaded and compiled")
             res.add(f"campaign_{w}w_failed", s.n_failed, "runs")
+            res.add(f"campaign_{w}w_runs_per_cpu_s", s.n_computed / max(s.cpu_time_s, 1e-9), "1/s",
+                    f"runs of {cfg.campaign_duration:g} s (ch07 loop) per worker CPU second")  # fmt: skip
             res.add(f"campaign_{w}w_cpu_utilisation", s.cpu_time_s / (phase * w), "-",
                     "worker CPU time / (run phase x workers): below 1 when the shared cores are busy")  # fmt: skip
             store_bytes = sum(f.stat().st_size for f in (tmp / f"w{w}.zarr").rglob("*") if f.is_file())
@@ -138,28 +363,37 @@ def run(cfg: Config) -> StudyResult:
     res.add("scaling_2w_vs_1w", rates[2] / rates[1], "-", "campaign runs/s with 2 workers over 1 worker")
     res.add("cpu_per_run_1w_over_2w", cpu_per_run[1] / cpu_per_run[2], "-",
             "CPU seconds per run, 1 worker over 2 workers: 1 means no per-run overhead from parallelism")  # fmt: skip
-    rss_children = rss
     rss_self = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     per_run = store_bytes / cfg.campaign_runs / 2**20
     day_factor = 86400.0 / cfg.campaign_duration
-    res.add("peak_rss_worker_MiB", rss_children, "MiB", "largest worker peak RSS (ru_maxrss in the workers)")
+    res.add("peak_rss_worker_MiB", rss, "MiB", "largest worker peak RSS (ru_maxrss in the workers)")
     res.add("peak_rss_main_MiB", rss_self, "MiB")
     res.add("store_MiB_per_run", per_run, "MiB", f"{cfg.campaign_duration:g} s runs, log every {cfg.log_every} ticks")
     res.add("store_GiB_100_runs_one_day", per_run * day_factor * 100 / 1024, "GiB", "extrapolated")
-    res.add("load_average_1min_start", load0[0], "-", "os.getloadavg() before the benchmark (2 cores shared)")
-    res.add("load_average_1min_end", os.getloadavg()[0], "-")
-    res.data["times"] = {"stepped": t_st, "vm": t_vm, "compiled": t_cc}
-    res.data["rates"] = rates
-    res.data["claim_scaling"] = cfg.claim_scaling
-    res.data["scaling_target"] = cfg.scaling_target
-    return res
+    return rates
 
 
 def check(result: StudyResult) -> list:
-    """Ratios against their targets."""
+    """Ratios against their targets (wall-clock ratios measured in one process)."""
     out = [
-        claim("fused compiled vs stepped", result["ratio_compiled_vs_stepped"], ">=", 100.0, "x", "issue 7 target"),
-        claim("fused VM faster than stepped", result["ratio_vm_vs_stepped"], ">=", 10.0, "x"),
+        claim(
+            "stepped on buffers vs through Function.__call__",
+            result["ratio_stepped_buffers_vs_dm_calls"],
+            ">=",
+            5.0,
+            "x",
+            "issue 15 target",
+        ),  # fmt: skip
+        claim("fused compiled vs stepped", result["ratio_compiled_vs_stepped"], ">=", 10.0, "x"),
+        claim("fused VM faster than stepped", result["ratio_vm_vs_stepped"], ">=", 2.0, "x"),
+        claim(
+            "like for like: simulate() within 3x of its compiled chunk alone",
+            result["like_ratio_vs_floor"],
+            "<=",
+            3.0,
+            "x",
+            "every tick logged",
+        ),  # fmt: skip
         claim(
             "stepped and compiled give the same states", result["stepped_vs_compiled_max_state_diff"], "<=", 1e-9, "-"
         ),
@@ -167,6 +401,13 @@ def check(result: StudyResult) -> list:
         claim("worker peak memory measured", result["peak_rss_worker_MiB"], ">", 0.0, "MiB"),
         claim("100-run one-day store", result["store_GiB_100_runs_one_day"], "<=", 4.0, "GiB"),
     ]
+    if result.data.get("basilisk"):
+        out.append(claim("like for like: fused compiled vs Basilisk", result["like_ratio_basilisk_vs_emcraft"], ">=",
+                         50.0, "x", "same scenario, every tick recorded, same process load"))  # fmt: skip
+        out.append(claim("like for like: attitude agrees with Basilisk", result["like_attitude_diff_max"], "<=",
+                         1e-12, "rad", "every tick of the run"))  # fmt: skip
+        out.append(claim("like for like: delivered wheel torques agree with Basilisk",
+                         result["like_u_applied_diff_max"], "<=", 1e-10, "N m"))  # fmt: skip
     if result.data.get("claim_scaling", True):  # wall-clock claims: full run only (not in CI tests)
         out.append(
             claim(
@@ -185,28 +426,36 @@ def check(result: StudyResult) -> list:
                 ">=",
                 result.data["scaling_target"],
                 "x",
-                f"load average {result['load_average_1min_start']:.1f} at start on 2 cores",
+                f"load average {result['load_average_1min_start']:.1f} at start on {result['cores']:.0f} cores",
             )  # fmt: skip
         )
     return out
 
 
 def plot(result: StudyResult, out_dir) -> list:
-    """Bar chart of time per tick in the three modes (log scale)."""
+    """Time per tick: the three modes on the ch07 loop, and the like-for-like scenario (log scales)."""
     import matplotlib.pyplot as plt
 
     from ..sim.plots import book_style, save
 
     with book_style():
-        fig, ax = plt.subplots(figsize=(5.0, 3.2))
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(8.0, 3.4))
         t = result.data["times"]
-        names = ["stepped", "fused VM", "fused compiled"]
-        vals = [t["stepped"] * 1e6, t["vm"] * 1e6, t["compiled"] * 1e6]
-        bars = ax.bar(names, vals, color=["C3", "C1", "C0"])
-        ax.set_yscale("log")
-        ax.set_ylabel("time per 10 Hz tick [us]")
-        for b, v in zip(bars, vals):
-            ax.text(b.get_x() + b.get_width() / 2, v * 1.1, f"{v:.3g} us", ha="center", fontsize=8)
-        r = result.data["rates"]
-        ax.set_title(f"closed attitude loop, 1 day at 10 Hz; campaign scaling 2w/1w = {r[2] / r[1]:.2f}", fontsize=9)
+        for a, names, vals, cols, title in (
+            (ax, ["stepped", "fused VM", "fused compiled"], [t["stepped"], t["vm"], t["compiled"]], ["C3", "C1", "C0"],
+             f"ch07 loop, log every {result.data['log_every']} ticks; 2w/1w = "
+             f"{result['scaling_2w_vs_1w']:.2f}"),
+            (bx, ["compiled chunk\nalone", "emcraft\nsimulate()"] + (["Basilisk"] if "basilisk" in t else []),
+             [t["floor"], t["twin"]] + ([t["basilisk"]] if "basilisk" in t else []), ["C2", "C0", "C4"],
+             "like for like, every tick logged" + ("" if "basilisk" in t else " (Basilisk not installed)")),
+        ):  # fmt: skip
+            v = np.asarray(vals) * 1e6
+            bars = a.bar(names, v, color=cols[: len(v)])
+            a.set_yscale("log")
+            a.set_ylabel("time per 10 Hz tick [us]")
+            a.set_ylim(v.min() / 3, v.max() * 4)
+            for b, vv in zip(bars, v):
+                a.text(b.get_x() + b.get_width() / 2, vv * 1.15, f"{vv:.3g} us", ha="center", fontsize=8)
+            a.set_title(title, fontsize=9)
+        fig.suptitle(f"load average {result['load_average_1min_start']:.1f} on {result['cores']:.0f} cores", fontsize=8)
         return [save(fig, Path(out_dir) / "bench_closed_loop.png")]

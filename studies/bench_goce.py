@@ -29,7 +29,6 @@ fast-math keeps CasADi's operation order.
 from __future__ import annotations
 
 import dataclasses
-import os
 import subprocess
 import tempfile
 import time
@@ -42,6 +41,7 @@ import numpy as np
 from ..symbolic.codegen import export_controller, gcc, run_harness
 from ..symbolic.errors import SolverError
 from . import goce
+from .benchutil import record_load
 from .framework import StudyResult, best_time, claim
 
 NAME = "bench-goce"
@@ -214,7 +214,7 @@ def vm_controller_roll(ctrl, n: int) -> ca.Function:
 def run(cfg: Config) -> StudyResult:
     """Measure the three loop modes and the generated C step."""
     res = StudyResult()
-    res.add("load_average_1min", os.getloadavg()[0], "-", f"{os.cpu_count()} cores")
+    record_load(res, "start")
     setup = normal_mode_setup()
     b, kw = setup["build"], setup["kw"]
     loop, ctrl = b["loop"], b["controller"]
@@ -279,6 +279,7 @@ def run(cfg: Config) -> StudyResult:
     res.add("ratio_c_step_vs_fused_vm_tick", us["fused_vm"] / t_c, "-", "fused VM loop tick / C controller step")
     res.add("c_step_share_of_compiled_tick", t_c / us["fused_compiled"], "-", "C step / fused compiled loop tick")
     res.data.update(cfg=cfg, us=us, c_dir=c_dir)
+    record_load(res, "end")
     return res
 
 

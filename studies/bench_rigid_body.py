@@ -29,6 +29,7 @@ from ..sim.integrate import rk4_map
 from ..sim.plots import save as save_figure
 from ..symbolic.codegen import compile_function, max_relative_difference
 from ..symbolic.rigid_body import rigid_body_model
+from .benchutil import record_load
 from .framework import StudyResult, claim
 
 NAME = "bench-rigid-body"
@@ -98,6 +99,8 @@ def _stream(cfg, x0, u):
 
 def run(cfg: Config) -> StudyResult:
     """Time the three ways and compare their states; then the streamed long run."""
+    load = StudyResult()
+    record_load(load, "start")
     m = rigid_body_model(np.diag([100.0, 200.0, 300.0]), n_wheels=4)
     step = rk4_map(m, cfg.dt)
     pv = m.p()
@@ -146,6 +149,7 @@ def run(cfg: Config) -> StudyResult:
     agree = max(max_relative_difference(x_py, x_c_py, 1e-12), max_relative_difference(x_vm, x_c_short, 1e-12))
 
     res = StudyResult()
+    res.metrics.update(load.metrics)
     res.add("python_loop_us_per_step", t_py * 1e6, "us")
     res.add("mapaccum_vm_us_per_step", t_vm * 1e6, "us")
     res.add("mapaccum_compiled_us_per_step", t_c * 1e6, "us")
@@ -166,6 +170,7 @@ def run(cfg: Config) -> StudyResult:
         f"bench-rigid-body: {cfg.stream_steps:.0e} streamed RK4 steps in {st['wall']:.2f} s, peak RSS {peak_mb:.0f} MB; "
         f"compiled mapaccum {res['ratio_compiled_vs_python']:.0f}x the Python loop"
     )
+    record_load(res, "end")
     return res
 
 

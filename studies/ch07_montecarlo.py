@@ -218,6 +218,12 @@ def run(cfg: Config) -> StudyResult:
         res.add(f"{k}_p95", ms.percentiles[95.0], ms.unit)
         res.add(f"{k}_worst", ms.worst, ms.unit, f"run {ms.worst_run}, seed {ms.worst_seed}")
     res.add("campaign_wall_time", s.wall_time_s, "s")
+    if s.n_computed:  # throughput of the runs computed now (none when the store held them all)
+        res.add("runs_per_cpu_s", s.n_computed / max(s.cpu_time_s, 1e-9), "1/s",
+                f"runs of {cfg.duration:g} s per worker CPU second (simulate + metrics in the worker; "
+                f"{s.n_computed} runs, {cfg.workers} workers; the 2-worker speed-up is in bench-closed-loop)")  # fmt: skip
+        res.add("runs_per_wall_s", s.n_computed / max(s.wall_time_s - s.startup_time_s, 1e-9), "1/s",
+                "run phase, after the pool start-up and the workers' warm-up")  # fmt: skip
     t = res.data["worst_time"]
     sel = t >= cfg.settle
     spec = check_mask(res.data["worst_theta"][sel], _mask(cfg), T=float(t[1] - t[0]), nperseg=int(sel.sum()) // 4)

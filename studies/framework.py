@@ -134,17 +134,16 @@ class StudyResult:
 
 
 def best_time(fn, repeats: int = 1) -> tuple[float, Any]:
-    """Best wall time of ``repeats`` calls of ``fn()`` [s] and the last result (for benchmarks).
+    """Best wall time of ``repeats`` calls of ``fn()`` [s] after one untimed warm-up call, and the last result.
 
     The minimum over repeats is the least noisy estimate on a shared machine; benchmarks report ratios of
-    such times measured in one process, never absolute limits (docs/DESIGN.md, "Tests").
+    such times measured in one process, never absolute limits (docs/DESIGN.md, "Tests"). The helpers
+    behind it (median, load) are in :mod:`emcraft.studies.benchutil`.
     """
-    best, out = float("inf"), None
-    for _ in range(max(1, int(repeats))):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+    from .benchutil import timed
+
+    t, out = timed(fn, repeats, warmup=1)
+    return t.best, out
 
 
 def study_modules() -> dict[str, types.ModuleType]:

@@ -1,0 +1,87 @@
+"""Timing and machine-load helpers shared by the benchmark studies (``bench-*``).
+
+The rules every benchmark follows (docs/DESIGN.md, "Tests"): warm up first (imports such as xarray's
+one-off import of dask, code generation, gcc, first-call caches), then time several repeats of the same
+call and keep the best (the least disturbed on a shared machine) and the median; report ratios of times
+measured in one process, never absolute limits in tests; record the machine load and core count next
+to the numbers, and say in each metric's description what is and is not inside the timed region.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Wall times of the repeats of one timed call [s], divided by ``per`` (e.g. ticks or calls)."""
+
+    best: float
+    median: float
+    repeats: int
+    warmups: int
+
+    @property
+    def note(self) -> str:
+        """``best of N after W warm-up call(s)`` (for metric descriptions)."""
+        return f"best of {self.repeats} after {self.warmups} warm-up call(s), median {self.median:.3g}"
+
+
+def timed(fn: Callable[[], Any], repeats: int = 3, *, warmup: int = 1, per: float = 1.0) -> tuple[Timing, Any]:
+    """Call ``fn`` ``warmup`` times untimed, then ``repeats`` timed times.
+
+    Parameters
+    ----------
+    fn : callable
+        No arguments; its last result is returned.
+    repeats : int
+        Timed calls (at least 1).
+    warmup : int
+        Untimed calls first (0 only when the same call was just made, e.g. to check its result).
+    per : float
+        Divide the times by this (ticks, calls, samples...).
+
+    Returns
+    -------
+    (Timing, object)
+        Best and median wall time per unit [s] and the result of the last call.
+    """
+    out = None
+    for _ in range(max(0, int(warmup))):
+        out = fn()
+    times = []
+    for _ in range(max(1, int(repeats))):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return Timing(min(times) / per, statistics.median(times) / per, len(times), max(0, int(warmup))), out
+
+
+def machine_load() -> dict[str, float]:
+    """Load averages (1, 5, 15 min) and the cores this process may use."""
+    l1, l5, l15 = os.getloadavg()
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return {"load_1min": l1, "load_5min": l5, "load_15min": l15, "cores": float(cores)}
+
+
+def record_load(res, when: str) -> dict[str, float]:
+    """Add ``load_average_1min_<when>`` and ``cores`` to a StudyResult and print the load line."""
+    ld = machine_load()
+    res.add(f"load_average_1min_{when}", ld["load_1min"], "-",
+            f"os.getloadavg() {when} (5 min {ld['load_5min']:.2f}); above the core count the timings are "
+            "inflated by other processes")  # fmt: skip
+    res.add("cores", ld["cores"], "-", "cores available to this process")
+    print(f"[bench] load average {ld['load_1min']:.2f} / {ld['load_5min']:.2f} / {ld['load_15min']:.2f} "
+          f"(1/5/15 min) on {ld['cores']:.0f} cores, {when}")  # fmt: skip
+    return ld
+
+
+__all__ = ["Timing", "timed", "machine_load", "record_load"]
