@@ -1257,7 +1257,10 @@ class ClosedLoop:
             ca.MX.sym("ref", nr, k * n_frames),
             ca.MX.sym("p", npar),
         )
-        cN, logs = acc(c0b, clkb, Wb, Rb, ca.repmat(Pb, 1, n_frames))
+        if k == 1:  # every tick logged: roll the tick itself (no frame wrapper per tick; same numbers)
+            cN, logs = tick.mapaccum("ticks", n_frames, [1], [0])(clkb, c0b, Wb, Rb, ca.repmat(Pb, 1, n_frames))
+        else:
+            cN, logs = acc(c0b, clkb, Wb, Rb, ca.repmat(Pb, 1, n_frames))
         f = ca.Function(
             f"{self.name}_chunk",
             [c0b, clkb, Wb, Rb, Pb],
@@ -1285,8 +1288,10 @@ class ClosedLoop:
         Every channel is drawn (the stream, hence every run of a seed, does not depend on which sigmas are
         zero); only the active ones are kept.
         """
-        W = rng.standard_normal((n, self.noise_sigma.size))
         a = self.noise_active
+        if a.size == 0:  # nothing random in the loop: the generator is not used at all
+            return np.zeros((n, 0))
+        W = rng.standard_normal((n, self.noise_sigma.size))
         return np.ascontiguousarray(W[:, a] * self.noise_sigma[a]) if a.size < W.shape[1] else W * self.noise_sigma
 
     def _run_fused(self, st, pv, rng, ref, t0, n_steps, log_every, chunk, compiled, seed):
@@ -1316,7 +1321,10 @@ class ClosedLoop:
             b.bind_res(0, carry_next)
             b.bind_res(1, L)
             b.run()
-            if not (np.all(np.isfinite(L[:, log_ok])) and np.all(np.isfinite(carry_next[carry_ok]))):
+            # column sums are non-finite when a column holds a NaN/Inf (or overflows: then the exact check)
+            if not (np.isfinite(L.sum(axis=0)[log_ok]).all() and np.isfinite(carry_next[carry_ok]).all()) and not (
+                np.isfinite(L[:, log_ok]).all() and np.isfinite(carry_next[carry_ok]).all()
+            ):
                 bad = np.argwhere(~np.all(np.isfinite(L[:, :nx]), axis=1))
                 tb = tt[int(bad[0, 0]) * log_every] if bad.size else tt[-1]
                 raise NonFiniteError(
