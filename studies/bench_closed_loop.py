@@ -88,7 +88,7 @@ class Config:
 
     @classmethod
     def quick(cls) -> Config:
-        """CI variant: 1 h, 4 runs of 10 min, 10 min like for like; absolute times and scaling reported only."""
+        """CI variant: 1 h, 4 runs of 10 min, 1 h like for like; absolute times and scaling reported only."""
         return cls(
             duration=3600.0,
             stepped_steps=600,
@@ -96,7 +96,6 @@ class Config:
             repeats=2,
             campaign_runs=4,
             campaign_duration=600.0,
-            like_duration=600.0,
             basilisk_repeats=1,
             claim_scaling=False,
         )
@@ -401,9 +400,10 @@ def check(result: StudyResult) -> list:
         claim("worker peak memory measured", result["peak_rss_worker_MiB"], ">", 0.0, "MiB"),
         claim("100-run one-day store", result["store_GiB_100_runs_one_day"], "<=", 4.0, "GiB"),
     ]
-    if result.data.get("basilisk"):
+    if result.data.get("basilisk") and result.data.get("claim_scaling", True):  # timed in two processes: full run
         out.append(claim("like for like: fused compiled vs Basilisk", result["like_ratio_basilisk_vs_emcraft"], ">=",
                          50.0, "x", "same scenario, every tick recorded, same process load"))  # fmt: skip
+    if result.data.get("basilisk"):
         out.append(claim("like for like: attitude agrees with Basilisk", result["like_attitude_diff_max"], "<=",
                          1e-12, "rad", "every tick of the run"))  # fmt: skip
         out.append(claim("like for like: delivered wheel torques agree with Basilisk",
