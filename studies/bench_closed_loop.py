@@ -57,9 +57,9 @@ from ..symbolic.controller import Controller
 from ..symbolic.model import symbols
 from ..symbolic.rigid_body import QUAT_STATES, RATE_STATES, rigid_body_model
 from ..symbolic.wheels import pyramid_axes
-from .wheel_pointing import LoopDesign, attitude_loop, initial_state, pointing_error
 from .benchutil import record_load, timed
 from .framework import StudyResult, claim
+from .wheel_pointing import LoopDesign, attitude_loop, initial_state, pointing_error
 
 NAME = "bench-closed-loop"
 CHAPTER = 0
