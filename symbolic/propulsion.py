@@ -8,6 +8,21 @@
   parallel (active redundancy) ``1 - prod (1 - R_i)``; k-out-of-n identical units
   ``sum_{i>=k} C(n, i) R^i (1 - R)^(n - i)``; MTTF ``1 / lambda``.
 
+- Electric propulsion (Sec 9.2): the jet power ``F c / 2`` is a fraction ``eta`` (total efficiency) of the
+  electric power, so ``F = 2 eta P / (Isp g0)``: at a given power, thrust trades against specific impulse;
+  a thruster throttles between ``P_min`` and ``P_max`` (thrust proportional to the power at fixed ``Isp``
+  and efficiency), off below ``P_min``.
+- ON-OFF thrusters (Sec 9.2): a thruster of thrust ``F_on`` delivers a demanded mean thrust by modulation.
+  Pulse-width modulation (PWM) fires ``tau = T_p F_d / F_on`` in each period ``T_p``, clipped to ``[0, T_p]``;
+  on-times below the minimum on-time ``tau_min`` (minimum impulse bit ``I_bit = F_on tau_min``) are not
+  fired. The pulse-width pulse-frequency modulator (PWPF) is a first-order filter ``tau_m x' = K_m (r - y) -
+  x`` driving a Schmitt trigger (on above ``U_on``, off below ``U_off``); for a constant input ``r`` (in units
+  of ``F_on``) the filter relaxes exponentially between the thresholds, so ``T_on = tau_m ln((U_on - K_m (r -
+  1)) / (U_off - K_m (r - 1)))``, ``T_off = tau_m ln((K_m r - U_off) / (K_m r - U_on))`` and the duty cycle
+  ``T_on / (T_on + T_off)`` follows ``r`` (:func:`pwpf_static`). Each pulse costs, besides the ideal
+  propellant ``F_on t_on / (Isp g0)``, a fixed waste (valve opening/closing transients), so modulation costs
+  propellant in proportion to the number of pulses (:func:`pulse_propellant`).
+
 Scalar functions accept floats or numpy arrays (element-wise) and CasADi expressions.
 """
 
@@ -22,6 +37,7 @@ import numpy as np
 from .arrays import check_finite, is_casadi
 from .constants import G0
 from .errors import InputError
+from .model import Model, symbols
 
 
 def _positive(name: str, x, allow_zero: bool = False) -> np.ndarray:
@@ -198,6 +214,183 @@ FIT = 1e-9 / 3600.0
 """One FIT (failure in time) = one failure per 1e9 device-hours, in 1/s."""
 
 
+def electric_thrust(power, isp, efficiency):
+    """Thrust ``F = 2 eta P / (Isp g0)`` [N] of an electric thruster (Canuto et al. 2018, Sec 9.2).
+
+    Parameters
+    ----------
+    power : float or array_like or casadi
+        Electric input power [W], ``>= 0``.
+    isp : float or array_like
+        Specific impulse [s], ``> 0``.
+    efficiency : float or array_like
+        Total efficiency ``eta = F c / (2 P)`` in ``(0, 1]``.
+    """
+    if any(is_casadi(a) for a in (power, isp, efficiency)):
+        return 2 * efficiency * power / (isp * G0)
+    return 2 * _efficiency(efficiency) * _positive("power", power, True) / exhaust_velocity(isp)
+
+
+def _efficiency(efficiency) -> np.ndarray:
+    eta = _positive("efficiency", efficiency)
+    if np.any(eta > 1):
+        raise InputError(f"efficiency: expected a total efficiency in (0, 1], got {np.max(eta):g}")
+    return eta
+
+
+def electric_power(thrust, isp, efficiency):
+    """Electric power ``P = F Isp g0 / (2 eta)`` [W] for a thrust [N], inverse of :func:`electric_thrust`."""
+    if any(is_casadi(a) for a in (thrust, isp, efficiency)):
+        return thrust * isp * G0 / (2 * efficiency)
+    return _positive("thrust", thrust, True) * exhaust_velocity(isp) / (2 * _efficiency(efficiency))
+
+
+def electric_efficiency(thrust, isp, power):
+    """Total efficiency ``eta = F Isp g0 / (2 P)`` of a measured operating point (thrust [N], Isp [s], power [W]):
+    the jet power over the electric power, inverse of :func:`electric_thrust`."""
+    return _positive("thrust", thrust) * exhaust_velocity(isp) / (2 * _positive("power", power))
+
+
+def throttle_thrust(power, isp, efficiency, p_min: float, p_max: float):
+    """Thrust [N] of an electric thruster throttled by the available power [W] at fixed ``Isp`` and efficiency.
+
+    The thruster runs at ``min(P, p_max)`` when ``P >= p_min`` and is off below ``p_min`` (no stable discharge);
+    numpy (element-wise) or CasADi (branch-free ``if_else``); thrust from :func:`electric_thrust`.
+    """
+    if not (0 <= p_min < p_max):
+        raise InputError(f"p_min, p_max: expected 0 <= p_min < p_max [W], got {p_min:g} and {p_max:g}")
+    if is_casadi(power):
+        return ca.if_else(power >= p_min, electric_thrust(ca.fmin(power, p_max), isp, efficiency), 0)
+    P = check_finite("power", power)
+    return np.where(P >= p_min, electric_thrust(np.clip(P, 0.0, p_max), isp, efficiency), 0.0)
+
+
+def pwm_on_time(demand, f_on: float, period: float, min_on_time: float = 0.0):
+    """On-time [s] of pulse-width modulation of an ON-OFF thruster over one period.
+
+    Parameters
+    ----------
+    demand : float or array_like or casadi
+        Demanded mean thrust over the period [N].
+    f_on : float
+        Thrust when on [N].
+    period : float
+        Modulation period ``T_p`` [s].
+    min_on_time : float
+        Minimum on-time ``tau_min`` [s] (minimum impulse bit ``f_on tau_min``): shorter pulses are not fired.
+
+    Returns
+    -------
+    ``tau = clip(T_p demand / f_on, 0, T_p)``, 0 where ``tau < tau_min``. Canuto et al. (2018), Sec 9.2.
+    """
+    if not (f_on > 0 and period > 0 and 0 <= min_on_time <= period):
+        raise InputError(
+            f"f_on, period, min_on_time: expected f_on > 0 [N], period > 0 [s], 0 <= min_on_time <= period, got "
+            f"{f_on:g}, {period:g}, {min_on_time:g}"
+        )
+    if is_casadi(demand):
+        tau = ca.fmin(ca.fmax(period * demand / f_on, 0), period)
+        return ca.if_else(tau >= min_on_time, tau, 0)
+    tau = np.clip(period * check_finite("demand", demand) / f_on, 0.0, period)
+    return np.where(tau >= min_on_time, tau, 0.0)
+
+
+def _pwpf_check(k_m, tau_m, u_on, u_off):
+    if not (k_m > 0 and tau_m > 0 and 0 <= u_off < u_on):
+        raise InputError(
+            f"k_m, tau_m, u_on, u_off: expected k_m > 0, tau_m > 0 [s], 0 <= u_off < u_on, got {k_m:g}, {tau_m:g}, "
+            f"{u_on:g}, {u_off:g}"
+        )
+
+
+def pwpf_static(r, k_m: float, tau_m: float, u_on: float, u_off: float) -> dict:
+    """Steady pulse train of the PWPF modulator for a constant input ``r`` (fraction of the on-thrust).
+
+    Parameters
+    ----------
+    r : float or array_like
+        Constant demand in units of the on-thrust, ``0 <= r``.
+    k_m, tau_m : float
+        Filter gain [-] and time constant [s].
+    u_on, u_off : float
+        Schmitt-trigger on and off thresholds, ``0 <= u_off < u_on``.
+
+    Returns
+    -------
+    dict
+        ``t_on``, ``t_off`` [s], ``frequency`` [Hz], ``duty`` [-]; ``t_on = inf`` (always on) where ``K_m (r - 1) >=
+        U_off`` and no pulse (``t_off = inf``, duty 0) where ``K_m r <= U_on`` (the dead zone ``r <= U_on /
+        K_m``). The minimum pulse width is ``t_on`` at ``r = U_on / K_m``. Canuto et al. (2018), Sec 9.2.
+    """
+    _pwpf_check(k_m, tau_m, u_on, u_off)
+    r = np.asarray(_positive("r", r, True), dtype=float)
+    lo_on = u_off - k_m * (r - 1)  # > 0 when the filter falls through U_off while on
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_on = np.where(lo_on > 0, tau_m * np.log((u_on - k_m * (r - 1)) / np.where(lo_on > 0, lo_on, 1.0)), np.inf)
+        up = k_m * r - u_on
+        t_off = np.where(up > 0, tau_m * np.log((k_m * r - u_off) / np.where(up > 0, up, 1.0)), np.inf)
+        period = t_on + t_off
+        duty = np.where(np.isinf(t_off), 0.0, np.where(np.isinf(t_on), 1.0, t_on / period))
+        freq = np.where(np.isfinite(period), 1.0 / period, 0.0)
+    return {"t_on": t_on, "t_off": t_off, "frequency": freq, "duty": duty}
+
+
+def pwpf_model(T: float, *, k_m: float, tau_m: float, u_on: float, u_off: float, name: str = "pwpf") -> Model:
+    """Discrete PWPF modulator of one ON-OFF thruster (period ``T``, exact filter discretisation).
+
+    States ``x_pwpf`` (filter output) and ``y_pwpf`` (trigger, 0 or 1); input ``r`` (demand in units of the
+    on-thrust); output ``y_pwpf`` (1 = fire over the next period). Step: ``y+ = 1`` if ``x > U_on``, ``0`` if
+    ``x < U_off``, else ``y``; ``x+ = e^(-T/tau_m) x + (1 - e^(-T/tau_m)) K_m (r - y+)`` (zero-order hold of the
+    filter input over the period). Parameters ``k_m, tau_m, u_on, u_off`` with these defaults. Pulse edges land
+    on the sample grid, so the steady on/off times equal :func:`pwpf_static` within one period ``T``.
+    """
+    _pwpf_check(k_m, tau_m, u_on, u_off)
+    if not (np.isfinite(T) and T > 0):
+        raise InputError(f"T: expected a period > 0 [s], got {T}")
+    x = symbols(["x_pwpf", "y_pwpf"])
+    u = symbols(["r"])
+    p = symbols("k_m tau_m u_on u_off")
+    km, tm, on, off = ca.vertsplit(p)
+    f, y = x[0], x[1]
+    y_next = ca.if_else(f > on, 1, ca.if_else(f < off, 0, y))
+    a = ca.exp(-T / tm)
+    f_next = a * f + (1 - a) * km * (u[0] - y_next)
+    return Model.build(
+        name,
+        x=x,
+        u=u,
+        p=p,
+        rhs=ca.vertcat(f_next, y_next),
+        y=y_next,
+        outputs=["fire"],
+        defaults={"k_m": k_m, "tau_m": tau_m, "u_on": u_on, "u_off": u_off},
+        kind="discrete",
+        T=T,
+    )
+
+
+def pulse_propellant(on_time, n_pulses, f_on: float, isp: float, waste_per_pulse: float = 0.0):
+    """Propellant [kg] of an ON-OFF thruster: ``f_on t_on / (Isp g0) + n_pulses m_w``.
+
+    Parameters
+    ----------
+    on_time : float or array_like
+        Total on-time [s].
+    n_pulses : float or array_like
+        Number of pulses (valve openings).
+    f_on : float
+        On-thrust [N].
+    isp : float
+        Steady-state specific impulse [s].
+    waste_per_pulse : float
+        Propellant lost at each opening/closing transient [kg] (short pulses have a lower effective Isp).
+    """
+    t = _positive("on_time", on_time, True)
+    n = _positive("n_pulses", n_pulses, True)
+    w = float(_positive("waste_per_pulse", waste_per_pulse, True))
+    return f_on * t / exhaust_velocity(isp) + n * w
+
+
 __all__ = [
     "FIT",
     "exhaust_velocity",
@@ -212,4 +405,12 @@ __all__ = [
     "parallel",
     "k_out_of_n",
     "mttf",
+    "electric_thrust",
+    "electric_power",
+    "electric_efficiency",
+    "throttle_thrust",
+    "pwm_on_time",
+    "pwpf_static",
+    "pwpf_model",
+    "pulse_propellant",
 ]
