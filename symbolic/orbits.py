@@ -66,10 +66,14 @@ def orbit_model(
     A: float = 1.1,
     m: float = 1050.0,
     name: str | None = None,
+    third_bodies: tuple[str, ...] = (),
+    earth_radiation: bool = False,
+    epoch_jd: float | None = None,
+    c_r: float = 1.3,
 ) -> Model:
     """Translational dynamics of a spacecraft about the Earth as a :class:`~emcraft.symbolic.model.Model`.
 
-    ``r' = v``, ``v' = a_grav(r) + a_drag(r, v) + a_cmd_N + a_dist_N``.
+    ``r' = v``, ``v' = a_grav(r) + a_drag(r, v) + a_3rd(r, t) + a_erp(r, t) + a_cmd_N + a_dist_N``.
 
     Parameters
     ----------
@@ -86,7 +90,19 @@ def orbit_model(
     Cd, A, m : float
         Defaults of the drag parameters (GOCE-like: 2.2, 1.1 m^2, 1050 kg).
     name : str, optional
-        Model name (default ``two_body``, ``orbit_J<degree>``, with ``_drag``).
+        Model name (default ``two_body``, ``orbit_J<degree>``, with ``_drag``, ``_3rd``, ``_erp``).
+    third_bodies : tuple of {"sun", "moon"}
+        Add the third-body attraction of these bodies (:func:`emcraft.symbolic.sun.third_body_acceleration`,
+        Battin's form) at their CasADi ephemeris positions (:func:`~emcraft.symbolic.sun.sun_position`,
+        :func:`~emcraft.symbolic.sun.moon_position`) at ``epoch_jd + t / 86400``.
+    earth_radiation : bool
+        Add the Earth albedo + infrared pressure (:func:`emcraft.symbolic.sun.earth_radiation_acceleration`,
+        Knocke et al. 1988) with coefficient ``c_r`` on the drag cross-section ``A`` and mass ``m``
+        (parameters ``A``, ``m`` are then part of the model).
+    epoch_jd : float, optional
+        TT Julian date of ``t = 0``; required with ``third_bodies`` or ``earth_radiation``.
+    c_r : float
+        Radiation pressure coefficient of the Earth-radiation force (fixed in the expression).
 
     Returns
     -------
@@ -97,33 +113,52 @@ def orbit_model(
 
     Notes
     -----
-    Canuto et al. (2018) Ch 3 (two-body problem) and Ch 4 (zonal gravity, drag); Vallado (2013) Ch 8.
+    Canuto et al. (2018) Ch 3 (two-body problem), Ch 4 (zonal gravity, drag) and Sec 5.4 (third body);
+    Vallado (2013) Ch 8.
     """
     from .atmosphere import drag_acceleration
+    from .constants import MU_MOON, MU_SUN
+    from .sun import earth_radiation_acceleration, moon_position, sun_position, third_body_acceleration
 
     if int(degree) != degree or degree < 1 or degree > 1 + len(J):
         raise InputError(f"degree: expected 1 (point mass) .. {1 + len(J)}, got {degree}")
+    bodies = tuple(third_bodies)
+    if any(b not in ("sun", "moon") for b in bodies) or len(set(bodies)) != len(bodies):
+        raise InputError(f"third_bodies: expected distinct names among 'sun', 'moon', got {third_bodies!r}")
+    if (bodies or earth_radiation) and (epoch_jd is None or not np.isfinite(epoch_jd)):
+        raise InputError("epoch_jd: third bodies and Earth radiation need the TT Julian date of t = 0")
     x = symbols("r_BN_N_x r_BN_N_y r_BN_N_z v_BN_N_x v_BN_N_y v_BN_N_z")
     u = symbols("a_cmd_N_x a_cmd_N_y a_cmd_N_z")
     w = symbols("a_dist_N_x a_dist_N_y a_dist_N_z")
-    pnames = ["mu"] + (["Cd", "A", "m"] if drag else [])
+    pnames = ["mu"] + (["Cd"] if drag else []) + (["A", "m"] if drag or earth_radiation else [])
     p = symbols(pnames)
+    pv = dict(zip(pnames, ca.vertsplit(p)))
     r, v = x[:3], x[3:]
-    a = gravity_acceleration(r, int(degree), p[0], R, tuple(J))
+    t = ca.SX.sym("t")
+    a = gravity_acceleration(r, int(degree), pv["mu"], R, tuple(J))
     if drag:
-        a = a + drag_acceleration(r, v, p[1], p[2], p[3])
+        a = a + drag_acceleration(r, v, pv["Cd"], pv["A"], pv["m"])
+    jd = None if epoch_jd is None else float(epoch_jd) + t / 86400.0
+    for b in bodies:
+        r_b, mu_b = (sun_position(jd), MU_SUN) if b == "sun" else (moon_position(jd), MU_MOON)
+        a = a + third_body_acceleration(r, r_b, mu_b)
+    if earth_radiation:
+        a = a + earth_radiation_acceleration(r, sun_position(jd), jd, pv["A"] / pv["m"], c_r)
     defaults = {"mu": mu}
     if drag:
-        defaults.update(Cd=Cd, A=A, m=m)
+        defaults.update(Cd=Cd)
+    if drag or earth_radiation:
+        defaults.update(A=A, m=m)
     if name is None:
         name = ("two_body" if degree == 1 else f"orbit_J{int(degree)}") + ("_drag" if drag else "")
+        name += ("_3rd" if bodies else "") + ("_erp" if earth_radiation else "")
     units = {n: "m" for n in ("r_BN_N_x", "r_BN_N_y", "r_BN_N_z")}
     units.update({n: "m/s" for n in ("v_BN_N_x", "v_BN_N_y", "v_BN_N_z")})
     units.update(
         {n: "m/s^2" for n in ("a_cmd_N_x", "a_cmd_N_y", "a_cmd_N_z", "a_dist_N_x", "a_dist_N_y", "a_dist_N_z")}
     )
     units.update({"mu": "m^3/s^2", "Cd": "-", "A": "m^2", "m": "kg"})
-    return Model.build(name, x=x, u=u, w=w, p=p, rhs=ca.vertcat(v, a + u + w), defaults=defaults, units=units)
+    return Model.build(name, t=t, x=x, u=u, w=w, p=p, rhs=ca.vertcat(v, a + u + w), defaults=defaults, units=units)
 
 
 def two_body_model(mu: float = MU_EARTH, name: str = "two_body") -> Model:
