@@ -105,7 +105,20 @@ class Config:
 
 
 def basilisk_spec(duration: float, repeats: int = 1) -> dict:
-    """Numbers of the like-for-like scenario (shared by both sides; SI units, see the module docstring)."""
+    """Numbers of the like-for-like scenario (shared by both sides; SI units, see the module docstring).
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time [s].
+    repeats : int
+        Timed Basilisk runs.
+
+    Returns
+    -------
+    dict
+        JSON-serialisable numbers read by :func:`basilisk_twin` and ``_basilisk_rw.run_basilisk``.
+    """
     return {
         "I_hub": [900.0, 0.0, 0.0, 0.0, 800.0, 0.0, 0.0, 0.0, 600.0],
         "gs": pyramid_axes(4).T.tolist(),
@@ -155,7 +168,14 @@ def basilisk_twin(spec: dict) -> tuple[ClosedLoop, np.ndarray]:
 
 
 def basilisk_python() -> str | None:
-    """An interpreter with Basilisk: ``$EMCRAFT_BSK_PYTHON``, else this one if ``Basilisk`` imports, else None."""
+    """An interpreter with Basilisk.
+
+    Returns
+    -------
+    str or None
+        ``$EMCRAFT_BSK_PYTHON`` (when executable), else this interpreter if ``Basilisk`` imports here, else
+        None (the Basilisk column is skipped).
+    """
     env = os.environ.get("EMCRAFT_BSK_PYTHON", "")
     if env:
         return env if os.access(env, os.X_OK) else None
@@ -163,7 +183,25 @@ def basilisk_python() -> str | None:
 
 
 def run_basilisk(spec: dict, python: str) -> dict:
-    """Run ``_basilisk_rw.py`` with ``python`` in a subprocess; its arrays and timed wall time."""
+    """Run ``_basilisk_rw.py`` with ``python`` in a subprocess.
+
+    Parameters
+    ----------
+    spec : dict
+        From :func:`basilisk_spec`.
+    python : str
+        Interpreter with Basilisk (:func:`basilisk_python`).
+
+    Returns
+    -------
+    dict
+        The recorded arrays and the timed wall time (``_basilisk_rw.run_basilisk``).
+
+    Raises
+    ------
+    RuntimeError
+        The Basilisk run failed (its standard error is in the message).
+    """
     with tempfile.TemporaryDirectory(prefix="bench_bsk_") as tmp:
         sp, out = Path(tmp) / "spec.json", Path(tmp) / "out.npz"
         sp.write_text(json.dumps(spec))
@@ -176,7 +214,23 @@ def run_basilisk(spec: dict, python: str) -> dict:
 
 
 def twin_vs_basilisk(ds, bsk: dict, spec: dict) -> dict[str, float]:
-    """Largest differences of the twin's log from Basilisk's records over the common ticks."""
+    """Largest differences of the twin's log from Basilisk's records over the common ticks.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The twin's run (every tick logged).
+    bsk : dict
+        From :func:`run_basilisk`.
+    spec : dict
+        From :func:`basilisk_spec`.
+
+    Returns
+    -------
+    dict
+        ``attitude`` [rad] (rotation angle between the attitudes), ``omega`` [rad/s], ``Omega_rel`` (wheel
+        speeds relative to the largest), ``u_applied`` and ``u`` [N m], ``ticks`` compared.
+    """
     x = ds["x"].values
     m = min(x.shape[0], bsk["t"].size)
     q = x[:m, :4]
@@ -198,7 +252,23 @@ def twin_vs_basilisk(ds, bsk: dict, spec: dict) -> dict[str, float]:
 
 
 def compiled_floor(loop: ClosedLoop, n_steps: int, repeats: int, x0=None) -> float:
-    """Time per tick [s] of the compiled chunk alone (log every tick), evaluated on bound buffers."""
+    """Time per tick of the compiled chunk alone (log every tick), evaluated on bound buffers.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+    n_steps : int
+        Ticks of the run (the chunk holds ``min(n_steps, 32768)``).
+    repeats : int
+        Timed evaluations (at least 3).
+    x0 : array_like or mapping, optional
+        Initial truth state (:meth:`ClosedLoop.initial_state`).
+
+    Returns
+    -------
+    float
+        Best time per tick [s].
+    """
     tick = loop.tick_function()
     n = min(n_steps, 32768)  # the chunk size simulate() uses by default
     b = BufferedFunction(loop.chunk_function(n, 1, compiled=True))
@@ -214,10 +284,21 @@ def compiled_floor(loop: ClosedLoop, n_steps: int, repeats: int, x0=None) -> flo
 
 
 def dm_call_overhead(loop: ClosedLoop, x0) -> tuple[float, float]:
-    """Per-tick time [s] of the stepped mode's CasADi calls through ``Function.__call__`` and on buffers.
+    """Per-tick time of the stepped mode's CasADi calls through ``Function.__call__`` and on buffers.
 
     The same components the stepped loop calls (truth output, each sensor, the controller, the delivered
     command, the truth step), each weighted by how often the loop calls it per tick (log every tick).
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+    x0 : array_like or mapping
+        Truth state the components are evaluated at.
+
+    Returns
+    -------
+    (float, float)
+        Seconds per tick through ``Function.__call__`` and through :class:`BufferedFunction`.
     """
     tr, c = loop.truth, loop.controller
     xv, p = loop.initial_state(x0), loop.parameters()

@@ -19,7 +19,15 @@ from typing import Any
 
 @dataclass(frozen=True)
 class Timing:
-    """Wall times of the repeats of one timed call [s], divided by ``per`` (e.g. ticks or calls)."""
+    """Wall times of the repeats of one timed call, divided by ``per`` (e.g. ticks or calls).
+
+    Attributes
+    ----------
+    best, median : float
+        Best and median time [s] per unit.
+    repeats, warmups : int
+        Timed and untimed calls made.
+    """
 
     best: float
     median: float
@@ -63,7 +71,13 @@ def timed(fn: Callable[[], Any], repeats: int = 3, *, warmup: int = 1, per: floa
 
 
 def machine_load() -> dict[str, float]:
-    """Load averages (1, 5, 15 min) and the cores this process may use."""
+    """Load averages and the cores this process may use.
+
+    Returns
+    -------
+    dict
+        ``load_1min``, ``load_5min``, ``load_15min`` (``os.getloadavg``) and ``cores``.
+    """
     l1, l5, l15 = os.getloadavg()
     try:
         cores = len(os.sched_getaffinity(0))
@@ -73,7 +87,19 @@ def machine_load() -> dict[str, float]:
 
 
 def record_load(res, when: str) -> dict[str, float]:
-    """Add ``load_average_1min_<when>`` and ``cores`` to a StudyResult and print the load line."""
+    """Add ``load_average_1min_<when>`` and ``cores`` to a StudyResult and print the load line.
+
+    Parameters
+    ----------
+    res : StudyResult
+    when : str
+        ``"start"`` or ``"end"`` (part of the metric name).
+
+    Returns
+    -------
+    dict
+        :func:`machine_load`.
+    """
     ld = machine_load()
     res.add(f"load_average_1min_{when}", ld["load_1min"], "-",
             f"os.getloadavg() {when} (5 min {ld['load_5min']:.2f}); above the core count the timings are "
