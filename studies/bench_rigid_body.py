@@ -18,7 +18,6 @@ import json
 import resource
 import subprocess
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,7 +28,7 @@ from ..sim.integrate import rk4_map
 from ..sim.plots import save as save_figure
 from ..symbolic.codegen import compile_function, max_relative_difference
 from ..symbolic.rigid_body import rigid_body_model
-from .benchutil import record_load
+from .benchutil import record_load, timed
 from .framework import StudyResult, claim
 
 NAME = "bench-rigid-body"
@@ -51,6 +50,8 @@ class Config:
         Steps timed in the Python loop (its rate is per step, so a subset suffices).
     chunk : int
         Steps per ``mapaccum`` call.
+    repeats : int
+        Timed repeats of each way (after one untimed warm-up call); the best is reported.
     stream_steps : int
         Steps of the streamed ``integrate`` run (child process).
     stream_decimate : int
@@ -61,13 +62,14 @@ class Config:
     duration: float = 86400.0
     python_steps: int = 20_000
     chunk: int = 20_000
+    repeats: int = 3
     stream_steps: int = 10_000_000
     stream_decimate: int = 1000
 
     @classmethod
     def quick(cls) -> Config:
         """CI variant: 2 h of simulated time, 4000 Python steps, 1e6 streamed steps."""
-        return cls(duration=7200.0, python_steps=4000, chunk=8000, stream_steps=1_000_000)
+        return cls(duration=7200.0, python_steps=4000, chunk=8000, stream_steps=1_000_000, repeats=2)
 
 
 _STREAM = """
@@ -112,12 +114,15 @@ def run(cfg: Config) -> StudyResult:
     n_total = n_chunks * cfg.chunk
 
     # 1) Python loop over the CasADi step
-    x = ca.DM(x0)
-    t0 = time.perf_counter()
-    for i in range(cfg.python_steps):
-        x = step(i * cfg.dt, x, u, w, pv)
-    t_py = (time.perf_counter() - t0) / cfg.python_steps
-    x_py = np.asarray(x).ravel()
+    def py_loop():
+        x = ca.DM(x0)
+        for i in range(cfg.python_steps):
+            x = step(i * cfg.dt, x, u, w, pv)
+        return np.asarray(x).ravel()
+
+    # timed (warm-up call first, best of cfg.repeats): the loop, or the chunk calls (time grid, call, last
+    # column); not timed: building and compiling the roll
+    tm_py, x_py = timed(py_loop, cfg.repeats, per=cfg.python_steps)
 
     # 2) mapaccum in the VM, 3) compiled
     s = [ca.SX.sym(step.name_in(k), step.sparsity_in(k)) for k in range(5)]
@@ -132,17 +137,17 @@ def run(cfg: Config) -> StudyResult:
 
     def roll(fun, n_chunks):
         xk = x0
-        t_start = time.perf_counter()
         for k in range(n_chunks):
             tt = ca.DM(((k * cfg.chunk + np.arange(cfg.chunk)) * cfg.dt)[None, :])
             X = fun(xk, tt, U, W, P)
             xk = X[:, -1]
-        return (time.perf_counter() - t_start) / (n_chunks * cfg.chunk), np.asarray(xk).ravel()
+        return np.asarray(xk).ravel()
 
     vm_chunks = max(1, min(n_chunks, 4))
-    t_vm, x_vm = roll(acc, vm_chunks)
-    t_c, x_c = roll(comp, n_chunks)
-    _, x_c_short = roll(comp, vm_chunks)
+    tm_vm, x_vm = timed(lambda: roll(acc, vm_chunks), cfg.repeats, per=vm_chunks * cfg.chunk)
+    tm_c, x_c = timed(lambda: roll(comp, n_chunks), cfg.repeats, per=n_chunks * cfg.chunk)
+    t_py, t_vm, t_c = tm_py.best, tm_vm.best, tm_c.best
+    x_c_short = roll(comp, vm_chunks)
     # agreement: python loop vs compiled over python_steps, VM vs compiled over the VM span
     X_short = np.asarray(comp(x0, ca.DM((np.arange(cfg.chunk) * cfg.dt)[None, :]), U, W, P))
     x_c_py = X_short[:, cfg.python_steps - 1] if cfg.python_steps <= cfg.chunk else x_py
@@ -150,9 +155,9 @@ def run(cfg: Config) -> StudyResult:
 
     res = StudyResult()
     res.metrics.update(load.metrics)
-    res.add("python_loop_us_per_step", t_py * 1e6, "us")
-    res.add("mapaccum_vm_us_per_step", t_vm * 1e6, "us")
-    res.add("mapaccum_compiled_us_per_step", t_c * 1e6, "us")
+    res.add("python_loop_us_per_step", t_py * 1e6, "us", f"Function.__call__ per step, {tm_py.note}")
+    res.add("mapaccum_vm_us_per_step", t_vm * 1e6, "us", f"{vm_chunks} chunks of {cfg.chunk}, {tm_vm.note}")
+    res.add("mapaccum_compiled_us_per_step", t_c * 1e6, "us", f"{n_chunks} chunks of {cfg.chunk}, {tm_c.note}")
     res.add("ratio_vm_vs_python", t_py / t_vm, "-")
     res.add("ratio_compiled_vs_python", t_py / t_c, "-")
     res.add("ratio_compiled_vs_vm", t_vm / t_c, "-")
