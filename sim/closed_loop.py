@@ -562,6 +562,16 @@ class ClosedLoop:
         a["name"] = self.name if name is None else name
         return _rebuild_loop(a)
 
+    def with_sensors(self, sensors: Sequence[Sensor], name: str | None = None) -> ClosedLoop:
+        """The same loop with another sensor suite of the same outputs (e.g. with faults:
+        :func:`emcraft.sim.faults.bursts_on`)."""
+        a = dict(self._args)
+        a["sensors"] = [
+            (_model_fields(s.model), s.period, s.noise, dict(s.wiring), s.x0, s.age_channel) for s in sensors
+        ]
+        a["name"] = self.name if name is None else name
+        return _rebuild_loop(a)
+
     # pickling: Models hold a mappingproxy; rebuild from the constructor arguments (Functions pickle)
     def __reduce__(self):
         return (_rebuild_loop, (self._args,))

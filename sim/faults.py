@@ -65,4 +65,28 @@ def with_bursts(sensor: Sensor, bursts: Mapping[str, Sequence[tuple[float, float
     return Sensor(model, sensor.period, sensor.noise, dict(sensor.wiring), sensor.x0, sensor.age_channel)
 
 
-__all__ = ["with_bursts"]
+def bursts_on(sensors: Sequence[Sensor], bursts: Mapping[str, Sequence[tuple[float, float, float]]]) -> list[Sensor]:
+    """:func:`with_bursts` over a sensor suite: each channel is found in the sensor that outputs it.
+
+    Parameters
+    ----------
+    sensors : sequence of Sensor
+    bursts : mapping of str to sequence of (float, float, float)
+        ``{channel: [(t0, t1, value), ...]}`` over all the sensors' outputs.
+
+    Returns
+    -------
+    list of Sensor
+        The suite with the affected sensors replaced.
+    """
+    owner = {ch: k for k, s in enumerate(sensors) for ch in s.model.outputs}
+    unknown = sorted(set(bursts) - set(owner))
+    if unknown:
+        raise InputError(f"bursts: no sensor outputs {unknown}; the suite outputs {sorted(owner)}")
+    out = list(sensors)
+    for k in sorted({owner[ch] for ch in bursts}):
+        out[k] = with_bursts(sensors[k], {ch: w for ch, w in bursts.items() if owner[ch] == k})
+    return out
+
+
+__all__ = ["with_bursts", "bursts_on"]

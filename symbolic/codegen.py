@@ -408,13 +408,7 @@ def export_controller(
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    try:
-        table = signal_table(ctrl, dict(units or {}), dict(notes or {}))
-    except ModelError:  # transitional: the GOCE export gets its full table with the package move
-        table = {
-            n: (_lookup(units or {}, n) or "?", _lookup(notes or {}, n) or "")
-            for n in (*ctrl.states, *ctrl.measurements, *ctrl.references, *ctrl.commands, *ctrl.diagnostics)
-        }
+    table = signal_table(ctrl, dict(units or {}), dict(notes or {}))
     f = ctrl.step
     name = f.name()
     c_file, h_file = generate_c(f, name, out)

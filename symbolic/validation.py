@@ -206,7 +206,8 @@ class MeasurementValidator:
             a, b = check.norm_range
             ok = ca.logic_and(ok, ca.logic_and(nrm2 >= a * a, nrm2 <= b * b))
         if check.flag is not None:
-            ok = ca.logic_and(ok, y_meas[self.measurements.index(check.flag)] > 0.5)
+            fl = y_meas[self.measurements.index(check.flag)]
+            ok = ca.logic_and(ok, ca.logic_and(fl > 0.5, fl <= _BIG))  # set and finite (+Inf is no flag)
         return ca.if_else(ok, 1.0, 0.0)
 
     def step(self, y_meas, z, fallback: Mapping[str, object] | None = None) -> Validated:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from emcraft.symbolic import Controller, ModelError, SolverError, symbols
-from emcraft.symbolic.codegen import export_controller, run_harness, signal_table
+from emcraft.symbolic.codegen import export_controller, run_harness
 
 
 def _controller():
@@ -65,8 +65,9 @@ def test_export_harness_equals_vm_and_is_valgrind_clean(tmp_path):
 def test_every_signal_needs_a_unit_and_a_frame(tmp_path):
     c = _controller()
     with pytest.raises(ModelError, match=r"no unit for 2 signal\(s\) \['v_hat', 'e_m'\].*no frame/meaning for 1"):
-        signal_table(c, units={k: v for k, v in UNITS.items() if k not in ("v_hat", "e_m")},
-                     notes={k: v for k, v in NOTES.items() if k != "pos_ref"})  # fmt: skip
+        export_controller(c, tmp_path, units={k: v for k, v in UNITS.items() if k not in ("v_hat", "e_m")},
+                          notes={k: v for k, v in NOTES.items() if k != "pos_ref"})  # fmt: skip
+    assert not list(tmp_path.glob("*.c"))  # refused before any file is written
     ex = export_controller(c, tmp_path, units=UNITS | {"*_hat": "rad"}, notes=NOTES)  # exact names win over globs
     header = ex.io_header.read_text()
     assert "[?]" not in header and "x_hat [m] prediction, x_N" in header and "v_hat [m/s]" in header

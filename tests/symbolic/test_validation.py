@@ -146,5 +146,6 @@ def test_shared_flag_is_set_when_every_check_passes():
     )
     y, z = symbols(MEAS), symbols(v.states)
     f = ca.Function("f", [y, z], [v.step(y, z).y[MEAS.index("ok")]])
-    for bx, by, ok, want in [(0, 0, 1, 1), (np.nan, 0, 1, 0), (0, np.inf, 1, 0), (0, 0, 0, 0), (0, 0, np.nan, 0)]:
+    cases = [(0, 0, 1, 1), (np.nan, 0, 1, 0), (0, np.inf, 1, 0), (0, 0, 0, 0), (0, 0, np.nan, 0), (0, 0, np.inf, 0)]
+    for bx, by, ok, want in cases:
         assert float(f([1, 0, 0, 0, bx, by, 0, ok, 0], [0, 0])) == want
