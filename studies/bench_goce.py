@@ -38,7 +38,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..symbolic.codegen import export_controller, gcc, run_harness
+from ..symbolic.codegen import WARNING_FLAGS, export_controller, gcc, run_harness, wrapper_c
 from ..symbolic.errors import SolverError
 from . import goce
 from .benchutil import record_load
@@ -180,7 +180,7 @@ int main(int argc, char **argv) {{
     c = out_dir / f"{name}_timing.c"
     c.write_text(src)
     exe = out_dir / f"{name}_timing"
-    gcc([c, exported.c_file], exe, flags=("-O2", "-Wall", "-Werror", f"-I{out_dir}"))
+    gcc([c, wrapper_c(exported.c_file)], exe, flags=("-O2", *WARNING_FLAGS, f"-I{out_dir}"))
     return exe
 
 
@@ -259,7 +259,7 @@ def run(cfg: Config) -> StudyResult:
                             np.full((n, len(ctrl.references)), 4.0)])  # fmt: skip
     z0 = np.asarray(kw["z0"], float)
     c_dir = Path(tempfile.mkdtemp(prefix="bench_goce_c_"))
-    ex = export_controller(ctrl, c_dir)
+    ex = export_controller(ctrl, c_dir, units=goce.io_units(ctrl), notes=goce.io_notes())
     exe = timing_program(ctrl, ex, c_dir)
     t_c, got = time_c_step(ctrl, exe, z0, rows, cfg.repeats)
     ref_rows = np.column_stack([ds_c["u"].values, ds_c["out"].values, np.vstack([ds_c["z"].values[1:], np.nan * z0])])

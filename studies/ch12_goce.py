@@ -86,9 +86,14 @@ values full / quick (seed 12):
 - ion thrust within 1-20 mN and dipoles within 400 A m^2 at every sample; the thrust step at the
   drag-free switch below 2 mN; during a 30 s star-tracker dropout the predictor coasts (flag raised) and
   the attitude error stays within the APE bound;
-- the generated C (gcc -O2 -Wall -Werror, no allocation, valgrind clean on the first 2000 steps) run by
-  the C harness on the recorded inputs of the whole simulation equals the CasADi step (max relative
-  difference <= 1e-12);
+- the flight software validates every measurement onboard (:func:`emcraft.studies.goce.flight.measurement_checks`:
+  a non-finite or out-of-range sample is a dropout, the predictors coast, the sample is counted) and
+  selects mode branches conditionally (``if_else``), so a bad sample never reaches the commands;
+- the generated C (gcc -O2 -Wall -Wextra -Werror, no allocation) run by the C harness on the recorded
+  inputs of the whole simulation (selected by name, from the flight's initial controller state) equals
+  the CasADi step (max relative difference <= 1e-12) and visits all five modes in the flight's
+  sequence; its AddressSanitizer + UndefinedBehaviorSanitizer build runs that whole replay clean, and so
+  does valgrind when it is installed (without valgrind the run says so and skips that claim);
 - as flown (``flown_``): the mode sequence is completed; in drag-free normal mode APE and RPE 60 s within
   the magnetic-only proposals 5 and 0.5 mrad (full 3.3 / 0.22 mrad, quick 0.97 / 0.15 mrad), the residual
   acceleration ASD below 0.025 um/s^2/sqrt(Hz) (ratio 0.23 / 0.25), no cold-gas torque in fine 2 and
@@ -107,6 +112,8 @@ from __future__ import annotations
 
 from dataclasses import replace as dataclasses_replace
 from pathlib import Path
+
+import numpy as np
 
 from .framework import StudyResult, claim, holds
 from .goce.config import Mission as Config
@@ -146,7 +153,7 @@ def run(cfg: Config) -> StudyResult:
 
 def check(result: StudyResult) -> list:
     """Claims of the module docstring."""
-    return [
+    claims = [
         *requirement_claims(result),
         claim("drag-free stability inequality margin (thruster lag)", result["df_stability_margin"], ">=", 0.5, "-"),
         claim("drag-free performance inequality margin", result["df_performance_margin_dB"], ">=", 0.0, "dB"),
@@ -161,8 +168,15 @@ def check(result: StudyResult) -> list:
         claim("attitude error during the dropout", result["ape_during_dropout"], "<=", requirements()["ape"], "rad"),
         *coarse_claims(result),
         claim("generated C vs CasADi step over the whole run", result["c_vs_casadi_rel"], "<=", 1e-12, "-"),
-        holds("valgrind clean on 2000 steps", result["valgrind_clean"] == 1),
-    ] + (flown_claims(result) if "flown_ape_att_value" in result.metrics else [])
+        holds("the C replay visits all five modes, in the flight's sequence",
+              result["replay_modes_visited"] == 5 and result["replay_equals_flight"] == 1),  # fmt: skip
+        holds("ASan + UBSan build clean over the whole replay (all modes)", result["sanitizer_clean"] == 1),
+    ]
+    if np.isfinite(result["valgrind_clean"]):  # valgrind is optional: without it the run printed a note
+        claims.append(holds("valgrind clean over the whole replay (all modes)", result["valgrind_clean"] == 1))
+    if "flown_ape_att_value" in result.metrics:
+        claims += flown_claims(result)
+    return claims
 
 
 def plot(result: StudyResult, out_dir: Path) -> list[Path]:

@@ -27,6 +27,7 @@ from ...symbolic.errors import InputError
 from ...symbolic.laws import magnetic_equator_inclination
 from ...symbolic.model import Model, names_of, symbols
 from ...symbolic.modes import Condition, Mode, ModeManager, mode_flags, select
+from ...symbolic.validation import Check, validated
 from ...symbolic.wheels import magnetic_allocation, magnetorquer_command
 from .config import MODES, TELEMETRY, Mission
 from .data import goce, goce_inertia
@@ -349,12 +350,18 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
     gains = symbols([f"K_{i}_{j}" for i in range(3) for j in range(9)]) if magnetic else ca.SX(0, 1)
     flags = mode_flags(mode[0], len(MODES))
     q_ref = ca.DM([1.0, 0.0, 0.0, 0.0])
+    zero3 = ca.DM.zeros(3, 1)
+
+    def pick(flag, a, b):
+        # conditional selection (C "?:"): the branch not taken never reaches the result, not even as 0 x NaN
+        return ca.if_else(flag > 0.5, a, b)
+
     # coarse Earth/Sun sensor: attitude relative to the Sun-nadir frame by TRIAD (Sun first: the anchor)
     q_BS = triad(ca.horzcat(s_m, n_m).T, ca.DM(SUN_NADIR_FRAME))
     # reference transfer Sun-nadir -> orbital frame in fine 1: the offset r0 set at the switch, ramped to
     # zero over the transfer time (t_in_mode counts from the switch)
     D = reference_transfer_time(cfg, orb)
-    r_off = flags[1] * r0 * ca.fmax(0, 1 - t_in[0] / D)
+    r_off = pick(flags[1], r0 * ca.fmax(0, 1 - t_in[0] / D), zero3)
     th_st_raw = small_angle_error(q_st, q_ref)
     th_st = th_st_raw - r_off
     valid = st_valid[0]
@@ -368,7 +375,7 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
     m_bdot = m_bdot * ca.fmin(1, cfg.m_max / ca.fmax(ca.mmax(ca.fabs(m_bdot)), 1e-300))
     w_field = ca.norm_2(bdot)
     t_calm_next = ca.if_else(w_field < cfg.despin_exit_rate, t_calm[0] + T, 0.0)
-    despun_next = ca.fmax(despun[0], flags[0] * (t_calm_next >= cfg.despin_calm_time))
+    despun_next = ca.fmax(despun[0], pick(flags[0], t_calm_next >= cfg.despin_calm_time, 0.0))
     in_despin = flags[0] * (1 - despun[0])
     # Sun-nadir pointing: gyroless quaternion predictor (held at the measurement while despinning) and
     # an inertia-weighted PD on its prediction, no disturbance rejection (passive at any attitude)
@@ -377,15 +384,15 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
     q_BS_m = ca.if_else(sun_ok[0] > 0.5, q_BS, q_hat)
     qh_n, wh_n, dh_n, e_q = qp.step(q_hat, w_hat, d_hat, tau_prev, q_BS_m)
     q_BS_c = ca.if_else(ca.dot(q_BS_m, q_hat) < 0, -q_BS_m, q_BS_m)
-    qh_n = in_despin * q_BS_c + (1 - in_despin) * qh_n
-    wh_n, dh_n = (1 - in_despin) * wh_n, (1 - in_despin) * dh_n
+    qh_n = pick(in_despin, q_BS_c, qh_n)
+    wh_n, dh_n = pick(in_despin, zero3, wh_n), pick(in_despin, zero3, dh_n)
     th_cs = small_angle_error(qh_n, q_ref)
     wc = 2 * np.pi * cfg.f_coarse_law
     J_B = np.diag(goce_inertia("launch"))
     tau_coarse = -ca.DM(J_B) * (wc**2 * th_cs + 2 * wc * wh_n)
     # in coarse pointing the coarse sensor is read; afterwards the star tracker (coasting when invalid)
     use_st = 1 - flags[0]
-    th_meas = use_st * th_st
+    th_meas = pick(use_st, th_st, zero3)
     gate = use_st * valid  # 0 when the star tracker is the source and it is invalid (or in coarse pointing)
     gain_set = [0, 1, 2, 2, 2]  # coarse, fine 1, fine 2 (also in the drag-free modes)
     x_next, tau_des, e_m_all = [], [], []
@@ -395,39 +402,39 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
         for sset in range(3):
             pr = designs[axis][sset]["predictor"]
             y_hat = xa[0]
-            e_m = gate * (th_meas[axis] - y_hat)
+            e_m = pick(gate, th_meas[axis] - y_hat, 0.0)
             xn_, _, _, _, _ = pr.step(t, xa, ca.SX(0, 1), tau_prev[axis], y_hat + e_m)
             cands.append(xn_)
         xnext_a = select(flags, [cands[gain_set[k]] for k in range(len(MODES))])
         # in coarse pointing the axis predictor follows the quaternion predictor (warm start of fine 1)
-        xnext_a = flags[0] * ca.vertcat(th_cs[axis], wh_n[axis], dh_n[axis]) + (1 - flags[0]) * xnext_a
+        xnext_a = pick(flags[0], ca.vertcat(th_cs[axis], wh_n[axis], dh_n[axis]), xnext_a)
         for sset in range(3):
             laws.append(designs[axis][sset]["law"].step(xnext_a, ca.DM.zeros(2, 1), ca.DM.zeros(1, 1)))
         tau_a = select(flags, [laws[gain_set[k]] for k in range(len(MODES))])
         x_next.append(xnext_a)
         tau_des.append(tau_a)
-        e_m_all.append(gate * (th_meas[axis] - xa[0]))
+        e_m_all.append(pick(gate, th_meas[axis] - xa[0], 0.0))
     # science modes (fine 2, drag-free) with torquers only when actuation = "magnetic"
     sci = (flags[2] + flags[3] + flags[4]) if magnetic else 0
     tau_fine = ca.vertcat(*tau_des)
     if magnetic:
         # as flown: the time-varying LQR dipole on the per-axis predictor states
         m_lqr, m_raw, _ = magnetic_lqr_command(gains, ca.vertcat(*x_next), cfg.m_max, orb)
-        tau_fine = sci * ca.cross(m_raw, b) + (1 - sci) * tau_fine
-    tau_des = flags[0] * tau_coarse + (1 - flags[0]) * tau_fine
+        tau_fine = pick(sci, ca.cross(m_raw, b), tau_fine)
+    tau_des = pick(flags[0], tau_coarse, tau_fine)
     # torque distribution: the magnetic torquers give the part of the demand orthogonal to the field,
     # the cold-gas thrusters the rest (the component along b, and what the dipole limit cuts) - not in
     # coarse pointing, which is magnetic only; during the despin the dipole is the B-dot law's
     m_fine, _, _ = magnetorquer_command(tau_des, b, cfg.m_max)
     if magnetic:
-        m_fine = sci * m_lqr + (1 - sci) * m_fine
+        m_fine = pick(sci, m_lqr, m_fine)
     # coarse: the dipole that best gives the demanded angular acceleration (inertia weighted), so that a
     # yaw demand does not spin the 16x lighter roll axis
     m_wls, _, _ = magnetic_allocation(tau_coarse, b, J_B, cfg.m_max)
-    m_cmd = in_despin * m_bdot + (1 - in_despin) * (flags[0] * m_wls + (1 - flags[0]) * m_fine)
+    m_cmd = pick(in_despin, m_bdot, pick(flags[0], m_wls, m_fine))
     tau_mag = ca.cross(m_cmd, b)
     # cold gas: never in coarse pointing; with actuation = "magnetic" only in fine 1 (the acquisition)
-    tau_cmd = (1 - flags[0] - sci) * ca.fmin(ca.fmax(tau_des - tau_mag, -cfg.tau_thr_max), cfg.tau_thr_max)
+    tau_cmd = pick(1 - flags[0] - sci, ca.fmin(ca.fmax(tau_des - tau_mag, -cfg.tau_thr_max), cfg.tau_thr_max), zero3)
     tau_ach = tau_mag + tau_cmd
     # drag-free: the predictor runs from the start with the applied thrust; the law acts in df_normal
     # bumpless transfer: the velocity accumulated before drag-free normal is moved into an offset at the
@@ -442,7 +449,7 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
     F_ff = -goce("mass_launch") * d_drag
     lo_, hi_ = DragFreeConfig().thrust_range
     F_ff = ca.fmin(ca.fmax(F_ff, lo_), hi_)
-    F_cmd = flags[4] * F_law[0] + flags[3] * F_ff + (1 - flags[3] - flags[4]) * F_nom
+    F_cmd = pick(flags[4], F_law[0], pick(flags[3], F_ff, F_nom))
     zdf_next = ca.vertcat(zdf_next[:-1], F_cmd)  # the predictor's u_prev is the command actually sent
     # drag predictor model error: measured minus predicted accumulated velocity
     iv = df_ctrl.states.index("v_ng_hat")
@@ -538,8 +545,46 @@ def initial_controller_state(cfg: Mission, ctrl: Controller) -> np.ndarray:
     return z0
 
 
+def measurement_checks(cfg: Mission) -> list[Check]:
+    """Onboard validation of every measured channel and uploaded reference of the flight software.
+
+    A sample that is not finite or out of its range is a dropout (:mod:`emcraft.symbolic.validation`):
+    the star tracker's quaternion (each component in [-1, 1], norm 0.9-1.1) drives ``st_valid`` (the
+    fine predictors coast, the mode logic sees an invalid star tracker); the coarse Earth/Sun sensor's Sun
+    and nadir directions (components in [-1.2, 1.2], norms 0.8-1.2) drive ``sun_visible_meas`` (the
+    coarse quaternion predictor coasts as in an eclipse); the magnetometer (components within 100 uT,
+    norm 5-100 uT: 20-50 uT at 255 km) and the accelerometer's accumulated velocity (within 100 m/s) hold
+    their last valid sample; a mode request outside [-1, 4] is no request (-1); an LQR gain row with a
+    non-finite entry keeps the last valid row. Canuto et al. (2018), Sec 12.3 and 12.4.
+    """
+    checks = [
+        Check("star_tracker", tuple(f"q_st_{k}" for k in range(4)), -1.0, 1.0, norm_range=(0.9, 1.1),
+              flag="st_valid", initial=(1.0, 0.0, 0.0, 0.0)),
+        Check("sun_sensor", tuple(f"s_B_{c}_meas" for c in "xyz"), -1.2, 1.2, norm_range=(0.8, 1.2),
+              flag="sun_visible_meas", initial=tuple(SUN_NADIR_FRAME[0])),
+        Check("earth_sensor", tuple(f"nadir_B_{c}_meas" for c in "xyz"), -1.2, 1.2, norm_range=(0.8, 1.2),
+              flag="sun_visible_meas", initial=tuple(SUN_NADIR_FRAME[1])),
+        Check("magnetometer", tuple(f"B_B_{c}_meas" for c in "xyz"), -1e-4, 1e-4, unit="T",
+              norm_range=(5e-6, 1e-4), hold=True, initial=(0.0, 0.0, 3e-5)),
+        Check("accelerometer", ("v_meas",), -100.0, 100.0, unit="m/s", hold=True),
+        Check("mode_request", ("mode_request",), -1.0, 4.0, initial=-1.0),
+    ]  # fmt: skip
+    if cfg.actuation == "magnetic":
+        checks.append(Check("lqr_gains", tuple(f"K_{i}_{j}" for i in range(3) for j in range(9)), hold=True))
+    return checks
+
+
+def flight_software(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm: ModeManager) -> Controller:
+    """The onboard step flown: :func:`mission_controller` behind the validation of
+    :func:`measurement_checks` (:func:`emcraft.symbolic.validation.validated`). Canuto et al. (2018), Ch 12."""
+    return validated(mission_controller(cfg, orb, designs, df_ctrl, mm), measurement_checks(cfg))
+
+
 def io_units(ctrl: Controller) -> dict:
-    """Unit of every I/O signal of the onboard step, for the generated I/O header (Canuto et al. 2018, Ch 12)."""
+    """Unit of every signal of the onboard step (names or glob patterns), for the generated I/O header.
+
+    Canuto et al. (2018), Ch 12.
+    """
     u = {f"q_st_{k}": "-" for k in range(4)}
     u |= {f"s_B_{c}_meas": "-" for c in "xyz"} | {f"nadir_B_{c}_meas": "-" for c in "xyz"}
     u |= {f"B_B_{c}_meas": "T" for c in "xyz"} | {"v_meas": "m/s", "st_valid": "-", "mode_request": "-"}
@@ -547,19 +592,60 @@ def io_units(ctrl: Controller) -> dict:
     u |= {f"m_cmd_{c}": "A m^2" for c in "xyz"} | {f"tau_cmd_{c}": "N m" for c in "xyz"} | {"F_cmd": "N"}
     col = ["A m^2/rad"] * 3 + ["A m^2 s/rad"] * 3 + ["A m^2/(N m)"] * 3
     u |= {f"K_{i}_{j}": col[j] for i in range(3) for j in range(9)}
+    u |= {f"K_{i}_{j}_held": col[j] for i in range(3) for j in range(9)}
+    u |= {"B_B_*_meas_held": "T", "v_meas_held": "m/s", "n_rejected_*": "-", "*_valid": "-"}
+    u |= {"mode": "-", "mode_now": "-", "t_in_mode": "s", "v_offset": "m/s", "despun": "-", "t_calm": "s"}
+    u |= {"theta_hat_*": "rad", "omega_hat_*": "rad/s", "dtau_hat_*": "N m", "tau_*": "N m", "bf*": "-"}
+    u |= {"r0_*": "rad", "q_BS_hat_*": "-", "omega_BS_hat_*": "rad/s", "d_BS_hat_*": "N m"}
+    u |= {"df_v_ng_hat": "m/s", "df_F_cmd_prev": "N", "df_dch_*": "m/s^2", "df_h*_hat": "m/s^2", "df_em": "m/s"}
+    u |= {"e_m_*": "rad", "st_coasting": "-", "thrust_saturated": "-", "rate_norm_hat": "rad/s"}
+    u |= {"att_err_hat": "rad", "despinning": "-", "field_rate": "rad/s", "ref_offset": "rad"}
+    u |= {"theta_BS_hat_*": "rad", "sun_coasting": "-"}
     return u
 
 
 def io_notes() -> dict:
-    """Frame or meaning of every I/O signal of the onboard step, for the I/O header (Canuto et al. 2018, Ch 12)."""
+    """Frame or meaning of every signal of the onboard step (names or glob patterns), for the I/O header.
+
+    Canuto et al. (2018), Ch 12.
+    """
     n = {f"q_st_{k}": "star tracker q_BO (B relative to the orbital frame O)" for k in range(4)}
     n |= {f"s_B_{c}_meas": "coarse Earth/Sun sensor: Sun direction, body axes" for c in "xyz"}
     n |= {f"nadir_B_{c}_meas": "coarse Earth/Sun sensor: nadir direction, body axes" for c in "xyz"}
     n |= {"sun_visible_meas": "coarse Earth/Sun sensor sees the Sun (1) or not (0, eclipse)"}
+    n |= {"st_valid": "star tracker declares its sample valid (1) or not (0)"}
     n |= {f"B_B_{c}_meas": "magnetometer, body axes" for c in "xyz"}
     n |= {"v_meas": "accumulated along-track velocity increments", "mode_request": "requested mode index or -1"}
     n |= {f"m_cmd_{c}": "torquer dipole, body axes" for c in "xyz"} | {"F_cmd": "ion thrust along +x_B"}
     n |= {f"tau_cmd_{c}": "cold-gas thruster torque, body axes (0 with actuation='magnetic')" for c in "xyz"}
     n |= {f"K_{i}_{j}": "magnetic-only LQR gain, row i of m = -K (theta, omega, d), current table row"
           for i in range(3) for j in range(9)}  # fmt: skip
+    n |= {"*_held": "last valid sample of that channel (validation hold)"}
+    n |= {"n_rejected_*": "samples rejected by the onboard validation so far (non-finite, out of range, flag 0)"}
+    n |= {"*_valid": "sample of that sensor passed the onboard validation (1) or is a dropout (0)"}
+    n |= {"mode": "mode index: 0 coarse, 1 fine 1, 2 fine 2, 3 DF preparatory, 4 DF normal", "mode_now": "mode index"}
+    n |= {"t_in_mode": "time since the last mode switch", "despun": "despin over (1), latched, coarse pointing"}
+    n |= {"t_calm": "time the field-direction rate has stayed below the despin exit rate"}
+    n |= {"v_offset": "accumulated velocity moved into an offset at the switch to DF normal, along x_B"}
+    n |= {"theta_hat_*": "fine predictor: attitude error of B vs the reference, small angle about that body axis"}
+    n |= {"omega_hat_*": "fine predictor: rate of B vs the reference, about that body axis"}
+    n |= {"dtau_hat_*": "fine predictor: torque disturbance about that body axis"}
+    n |= {"tau_prev_*": "torque achieved at the previous step, body axes", "tau_des_*": "torque demand, body axes"}
+    n |= {"tau_ach_*": "torque achieved (torquers + cold gas), body axes"}
+    n |= {"bf1_*": "field direction after the first filter, body axes", "bf2_*": "after the second filter"}
+    n |= {"r0_*": "reference offset Sun-nadir frame -> orbital frame set at the fine 1 switch, body axes"}
+    n |= {"q_BS_hat_*": "coarse predictor: q_BS (B relative to the Sun-nadir frame S), scalar first"}
+    n |= {"omega_BS_hat_*": "coarse predictor: rate of B relative to S, body axes"}
+    n |= {"d_BS_hat_*": "coarse predictor: torque disturbance, body axes"}
+    n |= {"theta_BS_hat_*": "coarse predictor: small-angle attitude of B relative to S, body axes"}
+    n |= {"df_v_ng_hat": "drag-free predictor: accumulated non-gravitational velocity along x_B"}
+    n |= {"df_dch_*": "drag-free predictor: drag acceleration random walk, along x_B"}
+    n |= {"df_h*_hat": "drag-free predictor: orbital-harmonic drag component, along x_B"}
+    n |= {"df_F_cmd_prev": "thrust commanded at the previous step, along +x_B"}
+    n |= {"df_em": "drag-free model error |v_meas - v_offset - v_ng_hat|", "e_m_*": "fine predictor model error"}
+    n |= {"st_coasting": "fine predictors coast (star tracker invalid)", "sun_coasting": "coarse predictor coasts"}
+    n |= {"thrust_saturated": "ion thrust command outside its range", "rate_norm_hat": "|predicted rate|"}
+    n |= {"att_err_hat": "|predicted attitude error|", "despinning": "B-dot despin active"}
+    n |= {"field_rate": "rate of the filtered field direction", "ref_offset": "|reference offset being ramped out|"}
+    n |= {"*_next": "the fine predictor state after this step (as the state of that name)"}
     return n

@@ -3,6 +3,7 @@ and the generated C against the CasADi step (Canuto et al. 2018, Ch 12)."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import numpy as np
 
 from ...sim.closed_loop import ClosedLoop, actuator_model
 from ...sim.requirements import requirement_table
-from ...symbolic.codegen import export_controller, run_harness
+from ...symbolic.codegen import export_controller, run_harness, valgrind_available
 from ...symbolic.controller import Controller
 from ...symbolic.spectral import white_noise_sigma
 from ..framework import StudyResult
@@ -21,10 +22,10 @@ from .dragfree import design as drag_free_design
 from .environment import orbit, truth
 from .flight import (
     axis_designs,
+    flight_software,
     initial_controller_state,
     io_notes,
     io_units,
-    mission_controller,
     mode_manager,
     request_schedule,
 )
@@ -43,7 +44,7 @@ def build(cfg: Mission) -> dict:
     df_ctrl = df_design["controller"]
     designs = axis_designs(cfg)
     mm = mode_manager(cfg.actuation, cfg.autonomous)
-    ctrl = mission_controller(cfg, orb, designs, df_ctrl, mm)
+    ctrl = flight_software(cfg, orb, designs, df_ctrl, mm)
     lo, hi = dcfg.thrust_range
     act = actuator_model(
         "obc_actuators",
@@ -101,19 +102,23 @@ def fly(cfg: Mission, res: StudyResult, prefix: str, valgrind: bool) -> dict:
     entered = {MODES[k]: float(t[np.argmax(mode == k)]) if np.any(mode == k) else np.inf for k in range(5)}
     for k, v in entered.items():
         res.add(f"{prefix}t_enter_{k}", v, "s")
-    # generated C on the recorded inputs vs the CasADi step
-    rows = np.column_stack([t, ds["y_meas"].values, np.array([sched(tt) for tt in t])])
+    # generated C on the recorded inputs vs the CasADi step, from the state the flight started in
+    rows = replay_rows(ds, ctrl, sched)
     from tempfile import mkdtemp
 
     c_dir = Path(mkdtemp(prefix=f"{ctrl.name}_"))
-    ex = export_controller(ctrl, c_dir, units=io_units(ctrl), notes=io_notes())
+    flown = dataclasses.replace(ctrl, z0=initial_controller_state(cfg, ctrl))
+    ex = export_controller(flown, c_dir, units=io_units(flown), notes=io_notes(), sanitize=valgrind)
     got = run_harness(ex, rows)
-    ref = casadi_replay(ctrl, rows)
+    ref = casadi_replay(flown, rows)
     scale = np.maximum(np.abs(ref), 1e-9)
     res.add(f"{prefix}c_vs_casadi_rel", float(np.max(np.abs(got - ref) / scale)), "-", f"{rows.shape[0]} steps")
+    replay_modes = ref[:, 1 + len(ctrl.commands) + ctrl.diagnostics.index("mode_now")]
+    res.add(f"{prefix}replay_modes_visited", float(len(np.unique(replay_modes))), "-", "modes of the C replay")
+    res.add(f"{prefix}replay_equals_flight", float(np.array_equal(replay_modes, mode)), "bool",
+            "the replay's mode sequence is the flight's")  # fmt: skip
     if valgrind:
-        vg = run_harness(ex, rows[:2000], valgrind=True)
-        res.add(f"{prefix}valgrind_clean", float(vg.shape[0] == 2000), "bool")
+        memory_checks(ex, rows, got, res, prefix)
     res.data.update(t=t, mode=mode, err=err, a_ng=arrays["a_ng"], F=arrays["F"], m=ds["u_applied"].values[:, :3],
                     req=req, sel=sel, c_dir=c_dir, export=ex, entered=entered, w_norm=arrays["w_norm"], sun_err=arrays["sun_err"],
                     t_despun=m["t_despun"])  # fmt: skip
@@ -142,3 +147,39 @@ def casadi_replay(ctrl: Controller, rows: np.ndarray) -> np.ndarray:
     roll = g.mapaccum("g_roll", n)
     _, Y = roll(ctrl.z0, ca.DM(rows[:, :1].T), ca.DM(rows[:, 1 : 1 + ny].T), ca.DM(rows[:, 1 + ny : 1 + ny + nr].T))
     return np.column_stack([rows[:, 0], np.asarray(Y).T])
+
+
+def replay_rows(ds, ctrl: Controller, sched) -> np.ndarray:
+    """Input rows of a flight for the harness and the CasADi replay, measurements selected by name.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A closed-loop run (its ``y_meas`` channels are ordered by sensor, not as the controller reads them).
+    ctrl : Controller
+    sched : callable
+        ``sched(t) -> ref`` of the run.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n, 1 + ny + nr)``: ``t, y_meas...`` in ``ctrl.measurements`` order, ``ref...``.
+    """
+    t = ds["time"].values
+    y = ds["y_meas"].sel(y_meas_channel=list(ctrl.measurements)).values
+    return np.column_stack([t, y, np.array([sched(tt) for tt in t])])
+
+
+def memory_checks(ex, rows: np.ndarray, got: np.ndarray, res: StudyResult, prefix: str = "") -> None:
+    """Memory checks of a whole replay: the ASan + UBSan build of the harness always (``sanitizer_clean``:
+    it ran clean and gave the outputs ``got`` of the -O2 build), valgrind when installed
+    (``valgrind_clean``; NaN with a printed note when valgrind is missing). Canuto et al. (2018), Ch 12."""
+    asan = run_harness(ex, rows, sanitize=True)
+    res.add(f"{prefix}sanitizer_clean", float(np.array_equal(asan, got)), "bool",
+            f"ASan+UBSan build, {rows.shape[0]} steps, output equal to the -O2 build")  # fmt: skip
+    if valgrind_available():
+        vg = run_harness(ex, rows, valgrind=True)
+        res.add(f"{prefix}valgrind_clean", float(np.array_equal(vg, got)), "bool", f"{rows.shape[0]} steps")
+    else:
+        print("goce: valgrind is not installed - memory checked by the ASan+UBSan build only (valgrind skipped)")
+        res.add(f"{prefix}valgrind_clean", float("nan"), "bool", "skipped: valgrind not installed")

@@ -26,12 +26,13 @@ def test_quick(tmp_path):
 def test_timing_program_rejects_short_input(tmp_path):
     import pytest
 
+    from emcraft.studies import goce
     from emcraft.symbolic.codegen import export_controller
     from emcraft.symbolic.errors import SolverError
 
     setup = bench_goce.normal_mode_setup()
     ctrl = setup["build"]["controller"]
-    ex = export_controller(ctrl, tmp_path)
+    ex = export_controller(ctrl, tmp_path, units=goce.io_units(ctrl), notes=goce.io_notes())
     exe = bench_goce.timing_program(ctrl, ex, tmp_path)
     rows = np.zeros((3, 1 + len(ctrl.measurements) + len(ctrl.references)))
     with pytest.raises(SolverError, match="short input"):
