@@ -6,11 +6,12 @@ on stdin and writes command frames on stdout (layout in the generated ``<name>_i
 :func:`emcraft.symbolic.codegen.pil_layout`: little-endian doubles after a magic word and a sequence
 number, closed by a CRC-32). A :class:`FlightProcess` starts that program and exposes it as a
 :class:`~emcraft.sim.closed_loop.PythonController`, so that :class:`~emcraft.sim.closed_loop.ClosedLoop`
-runs it in place of the in-process step (stepped mode; :meth:`ClosedLoop.with_controller` swaps it in)::
+runs it in place of the in-process step (``mode="split"``: truth and sensors compiled, one frame per
+controller tick; ``mode="stepped"`` works too; :meth:`ClosedLoop.with_controller` swaps it in)::
 
     ex = export_controller(ctrl, "build", units, notes, pil=True)
     with FlightProcess(ctrl, ex) as fsw:
-        ds = loop.with_controller(fsw.controller).simulate(600.0, mode="stepped", seed=1, ...)
+        ds = loop.with_controller(fsw.controller).simulate(600.0, mode="split", compiled=True, seed=1, ...)
     fsw.step_times          # wall time of each onboard step [s], measured inside the program
 
 The flight software owns its state: it starts from the exported ``z0`` and the simulator only logs the
