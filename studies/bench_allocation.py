@@ -24,7 +24,6 @@ tests.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from ..symbolic.allocation import Allocator
 from ..symbolic.codegen import compile_function
 from ..symbolic.errors import InfeasibleAllocation
 from ..symbolic.thrusters import box12_layout, wrench_matrix
+from .benchutil import record_load, timed
 from .framework import StudyResult, best_time, claim
 from .goce.data import goce
 
@@ -80,7 +80,7 @@ class Config:
 def run(cfg: Config) -> StudyResult:
     """Time every path on the same demands and compare the optima."""
     res = StudyResult()
-    load0 = os.getloadavg()[0]
+    record_load(res, "start")
     u_min, u_max = goce("microthruster_bias_uN") * 1e-6, goce("microthruster_range_uN")[1] * 1e-6
     Fs, Ts = BoxSet([0.2e-3, 0.4e-3, 0.4e-3]), BoxSet([0.1e-3, 0.5e-3, 0.5e-3])
     des = synthesize_walsh_layout(Fs, Ts, u_min, u_max, r_max=(2.5, 0.45, 0.45), r_min=(0.5, 0.2, 0.2), n_grid=4)
@@ -163,8 +163,7 @@ def run(cfg: Config) -> StudyResult:
     res.add("rel_clarabel_vs_cvxpy", rel(u_cl, u_cvx), "-", "Clarabel direct vs cvxpy")
     res.add("loop_impulse_error", float(np.abs(np.asarray(imp)[:, -1] - u_batch.sum(0)).max() / u_batch.sum()), "-", "")
     t12 = _box12_row(cfg, res, u_min, u_max, V)
-    res.add("load_average_1min_start", load0, "-", "os.getloadavg() before the benchmark (2 cores shared)")
-    res.add("load_average_1min_end", os.getloadavg()[0], "-", "os.getloadavg() after the benchmark")
+    record_load(res, "end")
     res.data.update(
         times={"python": t_py, "batch": t_batch, "loop": t_loop, "cvxpy": t_cvx, "clarabel": t_cl},
         times12=t12,
@@ -177,7 +176,6 @@ def run(cfg: Config) -> StudyResult:
         "ratio12_cvxpy_over_loop",
     ):
         print(f"{name}: {res[name]:.1f}x")
-    print(f"load average (1 min): {load0:.2f} at start, {res['load_average_1min_end']:.2f} at end")
     return res
 
 
@@ -194,7 +192,8 @@ def _box12_row(cfg: Config, res: StudyResult, u_min: float, u_max: float, V: np.
     V[1::4] *= 4.0  # a quarter of the demands beyond the envelope: flagged and scaled
     VT = ca.DM(V.T)
     Fmap = F.map(cfg.n_series)
-    t_batch = best_time(lambda: Fmap(VT), cfg.repeats)[0] / cfg.n_series
+    tb, _ = timed(lambda: Fmap(VT), cfg.repeats, per=cfg.n_series)
+    t_batch = tb.best
     u_b, s_b, _, flag_b = (np.asarray(x) for x in Fmap(VT))
     u_b, flag_b = u_b.T, flag_b.ravel()
     x = ca.MX.sym("impulse", alloc.n)
@@ -203,7 +202,8 @@ def _box12_row(cfg: Config, res: StudyResult, u_min: float, u_max: float, V: np.
     step = ca.Function("alloc12_loop_step", [x, v], [x + u, u], ["impulse", "v_B"], ["impulse_next", "u"])
     comp = compile_function(step.mapaccum("alloc12_loop", cfg.n_series)).function
     x0 = ca.DM.zeros(alloc.n)
-    t_loop = best_time(lambda: comp(x0, VT), cfg.repeats)[0] / cfg.n_series
+    tl, _ = timed(lambda: comp(x0, VT), cfg.repeats, per=cfg.n_series)
+    t_loop = tl.best
     u_loop = np.asarray(comp(x0, VT)[1]).T
     lp = AllocationProblem(B, u_min, u_max, "propellant")
     Vs = V[: cfg.n_solver]
@@ -221,7 +221,8 @@ def _box12_row(cfg: Config, res: StudyResult, u_min: float, u_max: float, V: np.
             except InfeasibleAllocation:
                 out.append(None)
 
-    t_cvx = best_time(resolve, 1)[0] / cfg.n_solver
+    tc, _ = timed(resolve, 1, warmup=0, per=cfg.n_solver)  # warmed up by the canonicalising solve above
+    t_cvx = tc.best
     feas = np.array([o is not None for o in out])
     u_cvx = np.array([o for o in out if o is not None])
     k = cfg.n_solver
@@ -231,8 +232,10 @@ def _box12_row(cfg: Config, res: StudyResult, u_min: float, u_max: float, V: np.
 
     res.add("lp12_bases", size["bases"], "-", "bases (affine dual-vertex values) evaluated per demand")
     res.add("lp12_facet_pairs", size["facet_pairs"], "-", "zonotope facet pairs evaluated per demand")
-    res.add("t12_batch_us", t_batch * 1e6, "us", "12 thrusters: exact runtime LP, Function.map (VM), per demand")
-    res.add("t12_loop_compiled_us", t_loop * 1e6, "us", "12 thrusters: runtime LP in a gcc-compiled mapaccum")
+    res.add("t12_batch_us", t_batch * 1e6, "us", f"12 thrusters: exact LP, Function.map (VM), per demand; {tb.note}")
+    res.add("t12_batch_median_us", tb.median * 1e6, "us", "12 thrusters: batch, median of the repeats")
+    res.add("t12_loop_compiled_us", t_loop * 1e6, "us", f"12 thrusters: LP in a gcc-compiled mapaccum; {tl.note}")
+    res.add("t12_loop_compiled_median_us", tl.median * 1e6, "us", "12 thrusters: compiled loop, median")
     res.add("t12_cvxpy_dpp_us", t_cvx * 1e6, "us", "12 thrusters: cvxpy DPP re-solve with Clarabel, per demand")
     res.add("ratio12_cvxpy_over_batch", t_cvx / t_batch, "-", "12 thrusters: speed-up of the batch law over cvxpy")
     res.add("ratio12_cvxpy_over_loop", t_cvx / t_loop, "-", "12 thrusters: speed-up of the compiled law over cvxpy")

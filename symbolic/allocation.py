@@ -47,12 +47,13 @@ offline and evaluated branch-free (only ``fmin``/``fmax``/``if_else``, fixed ope
    arrangement is simple), so the basic solution picked is primal feasible. The winner's basis and the bound
    of each nonbasic thruster travel as one exact integer code (base-3 digits).
 3. **Recovery.** Nonbasic thrusters are set at their bounds and the six basic ones solve ``B_S u_S = w -
-   B_N u_N`` by a Householder QR of the masked ``D B^T`` (backward stable, no pivoting, no branch), then
-   clipped to the range (a few ulp).
+   B_N u_N``, ``B_S = B P`` gathered by a 0/1 selection matrix ``P`` built from the code, by CasADi's QR
+   (Householder, backward stable, fixed structure: no pivoting, no branch), then clipped to the range
+   (a few ulp).
 
 Worst case = every case: the operation count is fixed by the layout, ``#bases <= C(N, 6)`` affine values
 (``C(8, 6) = 28`` for a generic 8-thruster set, ``C(12, 6) = 924`` for 12 thrusters), ``#facets <= 2 C(N, 5)``
-and one 6x6 masked QR; :meth:`Allocator.exact_lp_size` reports the counts. Layouts with more than
+and one 6x6 QR solve; :meth:`Allocator.exact_lp_size` reports the counts. Layouts with more than
 :data:`MAX_BASES` bases are refused (use the cvxpy problem). The optimum is the LP optimum exactly (to
 round-off): when it is unique it is the point Clarabel converges to; when the LP has several optima
 (symmetric layouts) the law returns the vertex preferred by ``xi`` and the cost is the same. The Euclidean
@@ -229,41 +230,6 @@ def _lp_tables(B: np.ndarray, lo: float, hi: float) -> dict:
         "n_bases": n_bases,
         "max_cond": max_cond,
     }
-
-
-def _masked_basic_solve(Bs: np.ndarray, D, rhs):
-    """``u`` supported on the mask ``D`` (0/1, exactly six ones) with ``Bs D u = rhs``, by Householder QR of
-    ``D Bs^T`` (SX, branch-free): ``u = Q [R^{-T} rhs; 0]``, the minimum-norm solution."""
-    n = Bs.shape[1]
-    A = [[D[j] * float(Bs[i, j]) for i in range(6)] for j in range(n)]  # n x 6, rows masked
-    vs, R = [], [[None] * 6 for _ in range(6)]
-    for k in range(6):
-        x = [A[j][k] for j in range(k, n)]
-        nrm = ca.sqrt(sum(xi * xi for xi in x))
-        sgn = ca.if_else(x[0] >= 0, 1, -1)
-        alpha = -sgn * nrm
-        v = [x[0] - alpha] + x[1:]
-        vtv = sum(vi * vi for vi in v)
-        beta = 2 / ca.fmax(vtv, 1e-300)
-        R[k][k] = alpha
-        for c in range(k + 1, 6):
-            col = [A[j][c] for j in range(k, n)]
-            t = beta * sum(vi * ci for vi, ci in zip(v, col))
-            newcol = [ci - t * vi for vi, ci in zip(v, col)]
-            for j in range(k, n):
-                A[j][c] = newcol[j - k]
-            R[k][c] = A[k][c]
-        vs.append((k, v, beta))
-    t = [None] * 6  # R^T t = rhs (forward substitution)
-    for i in range(6):
-        acc = rhs[i] - sum(R[m][i] * t[m] for m in range(i))
-        t[i] = acc / R[i][i]
-    u = list(t) + [0] * (n - 6)
-    for k, v, beta in reversed(vs):  # u = H_1 ... H_6 [t; 0]
-        seg = u[k:]
-        tau = beta * sum(vi * si for vi, si in zip(v, seg))
-        u[k:] = [si - tau * vi for vi, si in zip(v, seg)]
-    return ca.vertcat(*[D[j] * u[j] for j in range(n)])
 
 
 def _null_pm_vector(B: np.ndarray, Bpinv: np.ndarray) -> np.ndarray | None:
@@ -478,46 +444,31 @@ class Allocator:
             "flops": 12 * (nf + g["vertices"] + g["Zd"].shape[0]),
         }
 
-    def _recovery(self) -> ca.Function:
-        """SX Function ``(v_B, s, code) -> (u, s, residual, infeasible)``: non-finite guard, nonbasic thrusters at
-        their bounds, the six basic ones by the masked QR, the flag."""
+    def _basic_solution(self, w, code, linsol: str):
+        """MX thrusts of the basis ``code``: nonbasic thrusters at their bounds, the six basic ones by a QR solve of
+        ``B_S u_S = w - B_N u_N`` (``B_S`` gathered by a 0/1 selection matrix built from the code; no branch)."""
         g = self._tables()
         lo, hi, n = self.u_min, self.u_max, self.n
-        v = ca.SX.sym("v_B", 6)
-        s_in = ca.SX.sym("s")
-        code = ca.SX.sym("code")
-        ok = _finite(v)
-        s = s_in * ok
-        w = s * ca.if_else(ok, v, ca.DM.zeros(6))
+        Bs, rn = ca.DM(g["Bs"]), ca.DM(g["rn"])
         # base-3 digits by exact integer arithmetic in doubles: 0 = u_min, 1 = basic, 2 = u_max
-        D, u_nb, q = [], [], code
-        for _ in range(n):
-            q_next = ca.floor(q / 3)
-            d = q - 3 * q_next
-            q = q_next
-            D.append(d == 1)
-            u_nb.append(ca.if_else(d == 0, lo, ca.if_else(d == 2, hi, 0)))
-        u_nb = ca.vertcat(*u_nb)
-        Bs, rn = g["Bs"], g["rn"]
-        rhs = w / ca.DM(rn) - ca.mtimes(ca.DM(Bs), u_nb)
-        u = ca.fmin(ca.fmax(u_nb + _masked_basic_solve(Bs, D, rhs), lo), hi)
-        res = ca.if_else(ok, v * (1 - s), ca.DM.zeros(6))
-        flag = ca.if_else(ok, ca.if_else(s < 1, FLAG_SCALED, FLAG_MET), FLAG_NONFINITE)
-        return ca.Function(
-            "alloc_basic_solution",
-            [v, s_in, code],
-            [u, s, res, flag],
-            ["v_B", "s_gauge", "code"],
-            ["u", "s", "residual", "infeasible"],
-            {"cse": True},
-        )
+        q = ca.floor(code / ca.DM(3.0 ** np.arange(n)))
+        d = q - 3 * ca.floor(q / 3)
+        D = d == 1
+        u_nb = (1 - D) * (lo + (hi - lo) * d / 2)
+        pos = ca.mtimes(ca.DM(np.tril(np.ones((n, n)))), D)  # rank of each basic thruster, 1..6
+        P = ca.repmat(D, 1, 6) * (ca.repmat(pos, 1, 6) == ca.repmat(ca.DM(np.arange(1.0, 7.0)).T, n, 1))
+        rhs = w / rn - ca.mtimes(Bs, u_nb)
+        u_S = ca.solve(ca.mtimes(Bs, P), rhs, linsol)
+        return ca.fmin(ca.fmax(u_nb + ca.mtimes(P, u_S), lo), hi)
 
-    def _lp_function(self) -> ca.Function:
+    def _lp_function(self, linsol: str = "qr") -> ca.Function:
         """``alloc_propellant(v_B) -> (u, s, residual, infeasible)`` for any layout (module docstring).
 
-        MX: the enumeration is dense matrix-vector products and vector max (fast VM, compact C); the guard and
-        the basic solution are one SX Function. No data-dependent loop or branch."""
-        if "propellant" not in self._functions:
+        MX: the enumeration is dense matrix-vector products and vector max, the basic solution one 6x6 QR solve
+        (fast VM, compact C). No data-dependent loop or branch. ``linsol="symbolicqr"`` gives the variant that
+        can be called with SX arguments (inlined into an SX graph)."""
+        key = "propellant" if linsol == "qr" else f"propellant_{linsol}"
+        if key not in self._functions:
             g = self._tables()
             Fh, cp_, cm_ = self._facets()
             nf = Fh.shape[0]
@@ -543,11 +494,15 @@ class Allocator:
                 key2 = key2 + (sel - 1) * 1e300  # -1e300 off the best vertex
                 sel = key2 >= ca.mmax(key2)
             code = ca.mmax(sel * ca.DM(g["codes"]))  # codes >= 0; among exact ties any basis is optimal
-            out = self._recovery()(v, s, code)
-            self._functions["propellant"] = ca.Function(
-                "alloc_propellant", [v], out, ["v_B"], ["u", "s", "residual", "infeasible"]
+            u = self._basic_solution(w, code, linsol)
+            ok = _finite(v)
+            s = s * ok
+            res = ca.if_else(ok, v * (1 - s), ca.DM.zeros(6))
+            flag = ca.if_else(ok, ca.if_else(s < 1, FLAG_SCALED, FLAG_MET), FLAG_NONFINITE)
+            self._functions[key] = ca.Function(
+                "alloc_propellant", [v], [u, s, res, flag], ["v_B"], ["u", "s", "residual", "infeasible"]
             )
-        return self._functions["propellant"]
+        return self._functions[key]
 
     def expression(self, v, law: str = "propellant"):
         """Symbolic ``(u, s)`` of a law for a CasADi demand column ``v`` (6x1) — for fusing into a loop.
@@ -558,7 +513,7 @@ class Allocator:
             raise InputError(f"law: expected one of {LAWS}, got {law!r}")
         self._check_exact(law)
         if law == "propellant" and self.w is None:
-            u, s = self._lp_function()(v)[:2]
+            u, s = self._lp_function("symbolicqr" if isinstance(v, ca.SX) else "qr")(v)[:2]
             return u, s
         ok = _finite(v)
         v = ca.if_else(ok, v, ca.DM.zeros(6))
