@@ -52,6 +52,12 @@ R_PAR = np.array([[1.0, 0, 0], [1.0, 0, 0]])
 A2 = 0.9 * np.eye(2)
 
 
+def _loop():
+    from .sim.loops import simple_loop
+
+    return simple_loop()
+
+
 def _msd():
     x = symbols("pos vel")
     u = symbols("F")
@@ -155,6 +161,9 @@ CASES = [
         E.InputError,
         "sigma_gyro",
     ),  # fmt: skip
+    ("ClosedLoop override of a plant mass", lambda: _loop().simulate(1.0, x0=[0.0, 0.0], ref=[0.0], p={"mass": -2.0}),
+     E.InputError, "'mass'"),  # fmt: skip
+    ("ClosedLoop override unknown", lambda: _loop().parameters({"masss": 2.0}), E.ModelError, "p:"),
     ("with_defaults unknown name", lambda: with_defaults(RB, J_zz=1.0), E.ModelError, "p:"),
     ("discretize non-positive period", lambda: discretize(_msd(), -0.1), E.ModelError, "T:"),
     ("Trajectory unknown state", lambda: integrate(RB, [0.0, 1.0], Q1).state("omega"), E.InputError, "name:"),
