@@ -86,6 +86,7 @@ from ..symbolic.codegen import compile_function
 from ..symbolic.controller import Controller
 from ..symbolic.errors import InputError, ModelError, NonFiniteError, ShapeError
 from ..symbolic.model import Model, connect, rename, rk4_step, symbols
+from .integrate import check_state_quaternions
 from .progress import report as report_progress
 from .results import make_dataset
 
@@ -758,6 +759,11 @@ class ClosedLoop:
         -------
         numpy.ndarray
             Shape ``(truth.nx,)``.
+
+        Raises
+        ------
+        QuaternionError
+            A given quaternion state group (``<q>_0 .. <q>_3``) is not unit within 1e-6.
         """
         tr = self.truth
         out = np.zeros(tr.nx)
@@ -768,13 +774,16 @@ class ClosedLoop:
                 if k not in tr.states:
                     raise ModelError(f"x0: {k!r} is not a truth state; states are {list(tr.states)}")
                 out[tr.states.index(k)] = float(check_finite(f"x0[{k}]", v))
+            check_state_quaternions("x0", out, tr.states)
             return out
         a = check_finite("x0", x0).reshape(-1)
         if a.size == tr.nx:
+            check_state_quaternions("x0", a, tr.states)
             return a.copy()
         if a.size == self.plant.nx:
             for i, n in enumerate(self.plant.states):
                 out[tr.states.index(n)] = a[i]
+            check_state_quaternions("x0", out, tr.states)
             return out
         raise ShapeError(
             f"x0: expected {self.plant.nx} plant states {list(self.plant.states)} or {tr.nx} truth states, got {a.size}"

@@ -58,6 +58,20 @@ def _loop():
     return simple_loop()
 
 
+def _attitude_loop_x0(q):
+    """ClosedLoop.initial_state of a loop whose truth is a rigid body (the check runs before any step)."""
+    from emcraft.sim import white_noise_sensor
+    from emcraft.sim.closed_loop import ClosedLoop
+    from emcraft.symbolic import Controller
+
+    ctl = Controller.build(
+        "hold", t=ca.SX.sym("t"), y_meas=symbols("q_meas_0"), ref=None, u=ca.SX.zeros(3), T=0.1,
+        commands=["tau_B_x", "tau_B_y", "tau_B_z"],
+    )  # fmt: skip
+    sens = white_noise_sensor("qs", ["q_BN_0"], 1e-6, 0.1, outputs=["q_meas_0"])
+    return ClosedLoop(RB, ctl, [sens], None).initial_state(np.r_[q, 0, 0, 0])
+
+
 def _msd():
     x = symbols("pos vel")
     u = symbols("F")
@@ -163,6 +177,7 @@ CASES = [
     ),  # fmt: skip
     ("ClosedLoop override of a plant mass", lambda: _loop().simulate(1.0, x0=[0.0, 0.0], ref=[0.0], p={"mass": -2.0}),
      E.InputError, "'mass'"),  # fmt: skip
+    ("ClosedLoop x0 quaternion |q| = 2", lambda: _attitude_loop_x0([2.0, 0, 0, 0]), E.QuaternionError, "x0:"),
     ("ClosedLoop override unknown", lambda: _loop().parameters({"masss": 2.0}), E.ModelError, "p:"),
     ("with_defaults unknown name", lambda: with_defaults(RB, J_zz=1.0), E.ModelError, "p:"),
     ("discretize non-positive period", lambda: discretize(_msd(), -0.1), E.ModelError, "T:"),
