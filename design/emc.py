@@ -615,7 +615,8 @@ def _as_gamma(em_T: float, gamma, f, mapping: str, n: int, what: str) -> np.ndar
         raise DesignError(f"{what}: give exactly one of gamma (complementary eigenvalues) or f (frequencies [Hz])")
     if f is not None:
         return complementary_eigenvalues(f, em_T, mapping)
-    return np.asarray(gamma, dtype=float).reshape(-1)
+    g = np.asarray(gamma)
+    return (g if np.iscomplexobj(g) else g.astype(float)).reshape(-1)
 
 
 def design_predictor(

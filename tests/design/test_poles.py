@@ -281,3 +281,14 @@ def test_long_chain_is_controllable_although_kalman_rank_is_deficient():
     assert res.eig_error_rel < 1e-6
     with pytest.raises(DesignError, match="not controllable"):
         place_state_feedback(A, np.eye(n)[:, :1], gam)  # the command reaches the head only
+
+
+def test_design_control_law_with_a_damped_pair():
+    """design_control_law takes complex-conjugate complementary eigenvalues (frequency and damping)."""
+    from emcraft.design.emc import design_control_law
+
+    em = normalized_chain_em()
+    gam = complementary_pair(0.05, 0.6, 1.0)
+    law = design_control_law(em, gam)
+    ev = np.linalg.eigvals(em.Ac - em.Bc @ law.K)
+    assert np.allclose(np.sort_complex(ev), np.sort_complex(1 - gam), atol=1e-12)
