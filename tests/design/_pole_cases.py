@@ -17,7 +17,7 @@ import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 from scipy.signal import place_poles
 
-KINDS = ("dense", "chain", "repeated", "complex", "mimo-mask", "mimo-full")
+KINDS = ("dense", "chain", "repeated", "complex", "mimo-mask", "mimo-exact", "mimo-full")
 
 
 @dataclass(frozen=True)
@@ -97,9 +97,16 @@ def make_case(rng, kind: str, n: int) -> Case:
     mask = None
     if kind.startswith("mimo"):
         m = int(rng.integers(2, 4))
-        if kind == "mimo-mask":
+        if kind == "mimo-exact":
+            m = min(m, n)  # n free entries must cover every command
+        if kind in ("mimo-mask", "mimo-exact"):
             while True:
-                mask = rng.random((m, n)) < 0.6
+                if kind == "mimo-mask":
+                    mask = rng.random((m, n)) < 0.6
+                else:  # exactly n free entries: a polynomial system with finitely many solutions
+                    mask = np.zeros(m * n, bool)
+                    mask[rng.choice(m * n, n, replace=False)] = True
+                    mask = mask.reshape(m, n)
                 if mask.sum() >= n and mask.any(axis=0).all() and mask.any(axis=1).all():
                     break
     gam = _gammas(rng, kind, n)
