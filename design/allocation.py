@@ -1,6 +1,6 @@
 """Offline thrust distribution as convex programs: cvxpy DPP problems solved by Clarabel, and Clarabel direct.
 
-Problems (Canuto et al. 2018, Ch 9.4; Bodson 2002, "Evaluation of optimization methods for control
+Problems (Canuto et al. 2018, Sec 9.3; Bodson 2002, "Evaluation of optimization methods for control
 allocation", JGCD 25(4)):
 
 - propellant optimal (LP): ``min 1^T u`` s.t. ``B u = v``, ``u_min <= u <= u_max``;

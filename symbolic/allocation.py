@@ -1,4 +1,4 @@
-"""Runtime thrust distribution laws (Canuto et al. 2018, Ch 9.4; Bodson 2002) as CasADi Functions.
+"""Runtime thrust distribution laws (Canuto et al. 2018, Sec 9.3; Bodson 2002) as CasADi Functions.
 
 The demand is the body wrench ``v_B = [F_B; tau_B]`` [N; N m]; the thrusts ``u`` [N] must satisfy
 ``B u = v_B`` and ``u_min <= u <= u_max``.

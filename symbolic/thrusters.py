@@ -1,4 +1,4 @@
-"""Thrusters (Canuto et al. 2018, Ch 9.3-9.4): geometry -> thrust-to-wrench matrix, Walsh-vector layouts,
+"""Thrusters (Canuto et al. 2018, Sec 9.2-9.3): geometry -> thrust-to-wrench matrix, Walsh-vector layouts,
 and the thruster assembly model (range, resolution, noise, response rate).
 
 Frames and conventions
@@ -45,7 +45,7 @@ def hadamard(order: int) -> np.ndarray:
     -------
     numpy.ndarray
         Shape ``(order, order)``, entries +-1, ``H H^T = order I``; row 0 is the constant Walsh function.
-        Canuto et al. (2018), Ch 9.4 (Walsh vectors).
+        Canuto et al. (2018), Sec 9.3 (Walsh vectors).
     """
     if int(order) != order or order < 1 or (int(order) & (int(order) - 1)) != 0:
         raise InputError(f"order: expected a power of two >= 1, got {order}")
@@ -97,7 +97,7 @@ def wrench_matrix(r_B, d_B, cm_B=None):
     -------
     numpy.ndarray or casadi
         ``B`` of shape ``(6, N)``: column ``j`` is ``[d_j; (r_j - cm) x d_j]`` so that ``[F_B; tau_B] = B u``
-        with ``u`` the thrusts [N]. Canuto et al. (2018), Ch 9.4.
+        with ``u`` the thrusts [N]. Canuto et al. (2018), Sec 9.3.
 
     Raises
     ------
@@ -154,7 +154,7 @@ def check_six_dof(B, name: str = "B", positive: bool = True) -> np.ndarray | Non
     Raises
     ------
     DesignError
-        Rank below 6 (the rank is reported) or no positive null vector. Canuto et al. (2018), Ch 9.4.
+        Rank below 6 (the rank is reported) or no positive null vector. Canuto et al. (2018), Sec 9.3.
     """
     B = check_finite(name, B)
     if B.ndim != 2 or B.shape[0] != 6:
@@ -201,7 +201,7 @@ def single_failure_tolerance(B) -> np.ndarray:
     numpy.ndarray of bool, shape ``(N,)``. The 8-thruster Walsh layout is **not** single-failure tolerant:
     without thruster ``j`` the only null vector left, ``1 - w_j w``, vanishes on ``j``'s group, so no
     strictly positive null vector remains (7 = n + 1 thrusters would all be needed). Canuto et al. (2018),
-    Ch 9.1 (redundancy), 9.4.
+    Sec 9.1 (redundancy), 9.3.
     """
     B = check_finite("B", B)
     check_six_dof(B)
@@ -337,7 +337,7 @@ def walsh_layout(arm_B, dir_B, u_min: float, u_max: float) -> ThrusterLayout:
         Non-unit direction, ``u_min >= u_max``.
     DesignError
         A zero gain (direction parallel to the arm, a zero direction component...): the rank is reported.
-        Canuto et al. (2018), Ch 9.4; docs/REFERENCE.md.
+        Canuto et al. (2018), Sec 9.3; docs/REFERENCE.md.
     """
     a = check_finite("arm_B", arm_B).reshape(-1)
     d = check_finite("dir_B", dir_B).reshape(-1)
@@ -460,7 +460,7 @@ def thruster_model(
     -------
     Model
         Discrete, parameters ``u_min, u_max, resolution, sigma_u, slew`` with these defaults.
-        Canuto et al. (2018), Ch 9.3 (proportional thrusters); docs/REFERENCE.md (GOCE micro-thruster figures).
+        Canuto et al. (2018), Sec 9.2 (proportional thrusters); docs/REFERENCE.md (GOCE micro-thruster figures).
     """
     if int(n) != n or n < 1:
         raise InputError(f"n: expected a number of thrusters >= 1, got {n}")
