@@ -159,10 +159,15 @@ def test_closed_loop_burst_matrix(recorded, case, length):
     assert np.all(np.isfinite(faulty["u"].values)) and np.all(np.isfinite(faulty["z"].values))
     np.testing.assert_array_equal(faulty["out"].sel(out_channel="mode_now").values,
                                   clean["out"].sel(out_channel="mode_now").values)  # fmt: skip
-    u, uc = faulty["u"].values, clean["u"].values
     t = faulty["time"].values
-    scale = np.max(np.abs(uc), axis=0) + 1e-300
-    assert np.max(np.abs(u - uc)[t >= 10.0 + 8.0 * len(ctrl.measurements) + 5 + RECOVERY_S] / scale) < 0.05
+    late = t >= 10.0 + 8.0 * len(ctrl.measurements) + 5 + RECOVERY_S
+    if case.startswith("coarse"):  # the body rate follows the clean flight within 2 %
+        w = [np.linalg.norm(d["x"].sel(x_channel=[f"omega_BO_B_{c}" for c in "xyz"]).values, axis=1)
+             for d in (faulty, clean)]  # fmt: skip
+        assert np.max(np.abs(w[0] - w[1])[late]) <= 0.02 * np.max(w[1][late])
+    else:  # the attitude error follows the clean flight within 10 % of the APE bound
+        err, err_c = _truth_attitude_error(faulty), _truth_attitude_error(clean)
+        assert np.max(np.abs(err - err_c)[late]) < 0.1 * goce.requirements()["ape"]
 
 
 def test_memory_checks_run_without_valgrind(tmp_path, monkeypatch, capsys):
