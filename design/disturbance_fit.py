@@ -1,4 +1,4 @@
-"""Fit an embedded disturbance model to a spectral density or a time series (Ch 4.8).
+"""Fit an embedded disturbance model to a spectral density or a time series (Sec 4.8).
 
 The stochastic components of :mod:`emcraft.symbolic.disturbances` (random walks, integrated random walks,
 oscillators at known frequencies, a white floor) have closed-form PSDs. Their parameters (every
@@ -8,7 +8,7 @@ logarithmically spaced frequency bins (so each decade weighs the same and the We
 The optimiser is ``scipy.optimize.least_squares`` (trust-region reflective, bounded); its status is
 checked and a failure raises :class:`~emcraft.symbolic.errors.ConvergenceError`.
 
-Canuto et al. (2018), Ch 4.8 (embedded model of disturbances fitted to spectral densities) and Ch 13.6.
+Canuto et al. (2018), Sec 4.8 (embedded model of disturbances fitted to spectral densities) and Sec 13.7.
 """
 
 from __future__ import annotations
@@ -275,7 +275,7 @@ def fit_psd(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.8. Residual per bin: ``log(mean_bin S_model) - log(mean_bin S_data)``.
+    Canuto et al. (2018), Sec 4.8. Residual per bin: ``log(mean_bin S_model) - log(mean_bin S_data)``.
     """
     from scipy.optimize import least_squares
 

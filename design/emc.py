@@ -46,7 +46,7 @@ Example (an attitude axis with a constant torque disturbance; run as a doctest i
     >>> bool(pr.placement.eig_error < 1e-9)
     True
 
-Reference: Canuto et al. (2018), Ch 13.5 (ideal state feedback with disturbance rejection, state predictor,
+Reference: Canuto et al. (2018), Sec 13.5 (ideal state feedback with disturbance rejection, state predictor,
 real control law) and Sec 14.2-14.4 (embedded model, noise estimator, control law, pole placement);
 Canuto et al., Control Theory & Technology 16(4) 2018.
 """
@@ -141,7 +141,7 @@ def oscillator(name: str, f: float, T: float) -> Model:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.8 (harmonic disturbances at orbital frequencies).
+    Canuto et al. (2018), Sec 4.8 (harmonic disturbances at orbital frequencies).
     """
     if not np.isfinite(T) or T <= 0:
         raise DesignError(f"T: expected a period > 0 [s], got {T}")
@@ -180,7 +180,7 @@ def summed_disturbance(name: str, parts: Sequence[Model]) -> Model:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.8 and 14.2 (disturbance dynamics of the embedded model).
+    Canuto et al. (2018), Sec 4.8 and 14.2 (disturbance dynamics of the embedded model).
     """
     parts = list(parts)
     if not parts:
@@ -381,7 +381,7 @@ def embedded_model(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.2 (embedded model and noise design).
+    Canuto et al. (2018), Sec 14.2 (embedded model and noise design).
     """
     into = dict(into or {})
     m = controllable
@@ -595,7 +595,7 @@ class Predictor:
         """Prediction-error loop as a state space from ``y_meas`` to ``e_m``: ``(A_S, B_S, C_S, D_S)``.
 
         ``A_S = [[A - G L C, G N], [-Ln C, An]]`` (its eigenvalues are the placed ones), ``B_S = [G L; Ln]``,
-        ``C_S = [-C, 0]``, ``D_S = I``; this is the sensitivity ``S`` of the predictor (Ch 14.4).
+        ``C_S = [-C, 0]``, ``D_S = I``; this is the sensitivity ``S`` of the predictor (Sec 14.4).
         """
         em = self.em
         A, G, C = em.A, em.G, em.C
@@ -839,7 +839,7 @@ class NoiseEstimatorStructure:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.3 (noise estimator with static and dynamic feedback).
+    Canuto et al. (2018), Sec 14.3 (noise estimator with static and dynamic feedback).
     """
 
     kind: str
@@ -936,7 +936,7 @@ def noise_estimator_structure(em: EmbeddedModel, *, L_mask=None, structure: str 
     1. **static** (``nn = 0``): ``s == nx``. With more static entries than ``nx`` (several outputs) and no
        ``L_mask``, entries of ``L`` are fixed to zero (last channels and outputs first) while the generic
        rank stays ``nx``.
-    2. **integral** (integral dynamic feedback, Ch 14.3, estimator poles at ``z = 1``): a chain of ``nn``
+    2. **integral** (integral dynamic feedback, Sec 14.3, estimator poles at ``z = 1``): a chain of ``nn``
        integrators driven by the model error of one output ``k``,
        ``xn_{nn-1}(i+1) = xn_{nn-1}(i) + e_m,k(i)``, ``xn_q(i+1) = xn_q(i) + xn_{q+1}(i)``
        (``An`` = unit Jordan block, ``Ln = e_{nn-1} e_k^T`` fixed), ``w_bar = N xn + L e_m`` with the
@@ -986,7 +986,7 @@ def noise_estimator_structure(em: EmbeddedModel, *, L_mask=None, structure: str 
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.3 (noise estimator with static and dynamic feedback: estimator states are
+    Canuto et al. (2018), Sec 14.3 (noise estimator with static and dynamic feedback: estimator states are
     added until the free gains equal the loop order) and Sec 14.4 (asymptotic pole placement).
     """
     kinds = ("auto", "static", "integral", "free-pole")
@@ -1225,7 +1225,7 @@ def solve_disturbance_rejection(Ac, Bc, Hc, Ad, Cc, Cd, *, rtol: float = 1e-9) -
     -------
     RejectionSolution
         With ``u = u_ref - K (xc - x_ref + Q xd) - P xd`` the controlled output tracks the reference
-        irrespective of ``xd`` (Ch 13.5).
+        irrespective of ``xd`` (Sec 13.5).
 
     Raises
     ------
@@ -1235,7 +1235,7 @@ def solve_disturbance_rejection(Ac, Bc, Hc, Ad, Cc, Cd, *, rtol: float = 1e-9) -
 
     Notes
     -----
-    Canuto et al. (2018), Ch 13.5 (ideal state feedback with disturbance rejection). Solved as one linear
+    Canuto et al. (2018), Sec 13.5 (ideal state feedback with disturbance rejection). Solved as one linear
     system in ``vec(Q), vec(P)`` (Kronecker form) by least squares with a residual check.
     """
     Ac, Bc, Hc, Ad, Cc, Cd = (
@@ -1442,7 +1442,7 @@ def design_reference_generator(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.1 (reference generator as a noise-free copy of the controllable dynamics).
+    Canuto et al. (2018), Sec 14.1 (reference generator as a noise-free copy of the controllable dynamics).
     """
     from .poles import place_state_feedback
 

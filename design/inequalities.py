@@ -1,4 +1,4 @@
-"""Stability and performance inequalities of EMC (Ch 14.6), with uncertainty models.
+"""Stability and performance inequalities of EMC (Sec 14.2-14.4), with uncertainty models.
 
 **Stability inequality** (small gain): with a nominally stable loop of complementary sensitivity ``V`` and
 sensitivity ``S``, the loop with the uncertain plant stays stable if
@@ -17,7 +17,7 @@ argument principle: with a stable nominal loop and a stable ``dP``,
 **Performance inequality**: ``|S|^2 S_d + |V|^2 S_wm <= S_req`` on a band (one-sided PSDs), or in general
 ``sum_k |H_k|^2 S_k <= S_req`` (:func:`performance_inequality`).
 
-Reference: Canuto et al. (2018), Ch 14.6 (stability and performance inequalities); Zhou, Doyle, Glover,
+Reference: Canuto et al. (2018), Sec 14.3-14.4 (stability and performance inequalities); Zhou, Doyle, Glover,
 *Robust and Optimal Control* (1996), small-gain theorem.
 """
 
@@ -61,7 +61,7 @@ def delay_uncertainty(tau: float) -> Uncertainty:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.6. The response is that of a continuous delay; for a delay of an integer
+    Canuto et al. (2018), Sec 14.2. The response is that of a continuous delay; for a delay of an integer
     number of periods it is the exact discrete ``z^-k - 1``.
     """
     tau = float(check_finite("tau", tau))
@@ -77,7 +77,7 @@ def delay_uncertainty(tau: float) -> Uncertainty:
 def lag_uncertainty(tau: float) -> Uncertainty:
     """Unmodelled first-order lag (actuator bandwidth ``1/(2 pi tau)``): ``dP = 1/(1 + j 2 pi f tau) - 1``.
 
-    ``|dP| = 2 pi f tau / sqrt(1 + (2 pi f tau)^2)`` (Canuto et al. 2018, Ch 14.6).
+    ``|dP| = 2 pi f tau / sqrt(1 + (2 pi f tau)^2)`` (Canuto et al. 2018, Sec 14.2).
     """
     tau = float(check_finite("tau", tau))
     if tau < 0:
@@ -108,7 +108,7 @@ def resonance_uncertainty(f_r: float, zeta: float, participation: float) -> Unce
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.7 (flexible appendages) and Ch 14.7 (SISO case study).
+    Canuto et al. (2018), Sec 4.7 (flexible appendages) and Ch 14 (SISO case study).
     """
     f_r, zeta, mu = (
         float(check_finite(n, v)) for n, v in (("f_r", f_r), ("zeta", zeta), ("participation", participation))
@@ -489,7 +489,7 @@ def performance_inequality(
 
 
 def performance_inequality_sv(sens: Sensitivity, S_d, S_wm, S_req, band=None) -> PerformanceCheck:
-    """The book's form ``|S|^2 S_d + |V|^2 S_wm <= S_req`` on the grid of ``sens`` (Ch 14.6).
+    """The book's form ``|S|^2 S_d + |V|^2 S_wm <= S_req`` on the grid of ``sens`` (Sec 14.4).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Steady-state Kalman **predictor** (Ch 13.7), checked against python-control ``dlqe``.
+"""Steady-state Kalman **predictor** (Sec 13.7), checked against python-control ``dlqe``.
 
 System ``x(i+1) = A x + B u + G w``, ``y = C x + v``, ``E[w w^T] = Qw``, ``E[v v^T] = Rv``, ``w, v`` white
 and uncorrelated. The steady-state **prediction** covariance ``P = E[(x(i) - x_hat(i|i-1)) (...)^T]``
@@ -13,7 +13,7 @@ and the predictor is ``x_hat(i+1|i) = A x_hat(i|i-1) + B u + Kp (y - C x_hat(i|i
 ``control.dlqe(A, G, C, Qw, Rv)`` returns ``(Kp, P, eig(A - Kp C))``: the **predictor form**, the same as
 :func:`kalman_predictor` (checked in the tests to 1e-10).
 
-Reference: Canuto et al. (2018), Ch 13.7 (Kalman filter and predictor); Anderson & Moore, *Optimal
+Reference: Canuto et al. (2018), Sec 13.7 (Kalman filter and predictor); Anderson & Moore, *Optimal
 Filtering* (1979), Ch 4.
 """
 

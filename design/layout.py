@@ -1,4 +1,4 @@
-"""Walsh-vector thruster layout synthesis by convex programming (Canuto et al. 2018, Ch 9.4).
+"""Walsh-vector thruster layout synthesis by convex programming (Canuto et al. 2018, Sec 9.3).
 
 Problem
 -------
@@ -291,7 +291,7 @@ def synthesize_walsh_layout(
     InputError
         Bad sets, bounds or ``u_min >= u_max``.
     SolverError
-        A Clarabel status other than optimal/infeasible. Canuto et al. (2018), Ch 9.4.
+        A Clarabel status other than optimal/infeasible. Canuto et al. (2018), Sec 9.3.
     """
     _check_set("force_set", force_set)
     _check_set("torque_set", torque_set)

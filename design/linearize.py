@@ -1,7 +1,7 @@
 """Exact linearization of a :class:`~emcraft.symbolic.model.Model` about an operating point.
 
 The Jacobians come from CasADi's algorithmic differentiation of the single symbolic source (no finite
-differences). Reference: Canuto et al. (2018), Ch 13.1 (linearization of nonlinear state equations).
+differences). Reference: Canuto et al. (2018), Sec 13.2 (linearization of nonlinear state equations).
 """
 
 from __future__ import annotations
@@ -184,7 +184,7 @@ def linearize(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 13.1. The Jacobians are CasADi's exact derivatives of the symbolic model.
+    Canuto et al. (2018), Sec 13.2. The Jacobians are CasADi's exact derivatives of the symbolic model.
     """
     m = linear_matrices(model, t, x_op, u_op, w_op, p)
     return Linearization(
@@ -216,7 +216,7 @@ def eigenvalue_distance(a, b) -> float:
     -------
     float
         ``max_k |a_k - b_pi(k)|`` for the matching that pairs each ``a_k`` with its nearest unused ``b``.
-        Canuto et al. (2018), Ch 13.3 (used to check placed poles).
+        Canuto et al. (2018), Sec 13.3 (used to check placed poles).
     """
     a = np.asarray(a, dtype=complex).ravel()
     rest = list(np.asarray(b, dtype=complex).ravel())

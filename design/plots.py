@@ -3,7 +3,7 @@
 Magnitudes in dB against frequency on a log axis; exact curves solid, asymptotes dashed, bounds (e.g.
 ``1/|dP|`` of the stability inequality, or a performance envelope) dotted, the Nyquist frequency marked.
 
-Reference: Canuto et al. (2018), Ch 14.6-14.7 (sensitivity plots of the SISO case study).
+Reference: Canuto et al. (2018), Sec 14.3-14.4 (sensitivity plots of the SISO case study).
 """
 
 from __future__ import annotations

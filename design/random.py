@@ -1,10 +1,10 @@
-"""Random processes for design (Ch 13.6): white noise from a density, output spectra of linear systems.
+"""Random processes for design (Sec 13.7): white noise from a density, output spectra of linear systems.
 
 One-sided PSD convention of :mod:`emcraft.symbolic.spectral` (``S`` in ``unit^2/Hz`` on ``[0, 1/(2T)]``;
 discrete white noise of standard deviation ``sigma`` at period ``T`` has ``S = 2 sigma^2 T``). The Welch
 estimate and the density-to-sigma conversion are re-used from there, not rewritten.
 
-Reference: Canuto et al. (2018), Ch 13.6; Papoulis, *Probability, Random Variables and Stochastic
+Reference: Canuto et al. (2018), Sec 13.7; Papoulis, *Probability, Random Variables and Stochastic
 Processes*, Ch 9-10 (spectra of linear-system outputs).
 """
 
@@ -111,7 +111,7 @@ def first_guess_bandwidth(S_w: float, S_v: float, n_integrators: int) -> float:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 14.4 (noise-estimator bandwidth from the disturbance/noise spectra).
+    Canuto et al. (2018), Sec 14.4 (noise-estimator bandwidth from the disturbance/noise spectra).
     """
     S_w = float(check_finite("S_w", S_w))
     S_v = float(check_finite("S_v", S_v))

@@ -17,8 +17,8 @@ and the first non-zero Markov parameter ``h_r = C A^(r-1) B`` (``H ~ h_r (z-1)^-
 bandwidth). With ``|z - 1| = 2 sin(pi f T) ~ 2 pi f T`` these are the book's
 ``|S| ~ c0 (2 pi f T)^nI / prod(gamma_k)`` and ``|V| ~ b_lead / (2 pi f T)^r``.
 
-MIMO magnitudes are maximum singular values. Reference: Canuto et al. (2018), Ch 14.4 (sensitivity and
-complementary sensitivity of the prediction error), Ch 14.6.
+MIMO magnitudes are maximum singular values. Reference: Canuto et al. (2018), Sec 14.4 (sensitivity and
+complementary sensitivity of the prediction error), Sec 14.3.
 """
 
 from __future__ import annotations
@@ -222,7 +222,7 @@ def _sens(As, Bs, Cs, Ds, T, f, what) -> Sensitivity:
 
 
 def predictor_sensitivity(predictor, f) -> Sensitivity:
-    """``S`` and ``V`` of the prediction-error loop (Ch 14.4).
+    """``S`` and ``V`` of the prediction-error loop (Sec 14.4).
 
     Parameters
     ----------
@@ -419,7 +419,7 @@ def closed_loop(controller: Controller, plant: Model, *, delay_steps: int | None
 
 
 def loop_sensitivity(controller: Controller, plant: Model, f, *, delay_steps: int | None = None) -> Sensitivity:
-    """Output sensitivity ``S = (I + L)^-1`` and ``V = I - S`` of the whole loop (Ch 14.6).
+    """Output sensitivity ``S = (I + L)^-1`` and ``V = I - S`` of the whole loop (Sec 14.3).
 
     Parameters
     ----------

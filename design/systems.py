@@ -8,7 +8,7 @@ tolerance used and the state direction that is hardest to move (or to see).
 Also here: the frequency response of a discrete or continuous state-space model on a grid, shared by the
 sensitivity, random-process and inequality modules.
 
-Reference: Canuto et al. (2018), Ch 13.2-13.4 (stability, Lyapunov, controllability, observability);
+Reference: Canuto et al. (2018), Sec 13.2-13.4 (stability, Lyapunov, controllability, observability);
 Hautus (1969) for the PBH eigenvector test.
 """
 
@@ -89,7 +89,7 @@ def stability(A, kind: str = "discrete", tol: float = 1e-9) -> StabilityReport:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 13.3. Eigenvalues of a Jordan block are perturbed by ``eps**(1/m)``; the
+    Canuto et al. (2018), Sec 13.3. Eigenvalues of a Jordan block are perturbed by ``eps**(1/m)``; the
     tolerance must be chosen accordingly for repeated eigenvalues on the boundary.
     """
     a = _square("A", A)
@@ -226,7 +226,7 @@ def controllability(A, B, rtol: float | None = None) -> RankReport:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 13.4; Hautus (1969).
+    Canuto et al. (2018), Sec 13.4; Hautus (1969).
     """
     a = _square("A", A)
     b = _rows("B", B, a.shape[0], 0)
@@ -280,7 +280,7 @@ def lyapunov(A, Q, kind: str = "discrete") -> np.ndarray:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 13.3 (Lyapunov's method for linear systems); scipy Bartels-Stewart solvers.
+    Canuto et al. (2018), Sec 13.3 (Lyapunov's method for linear systems); scipy Bartels-Stewart solvers.
     """
     a = _square("A", A)
     q = _square("Q", Q)

@@ -10,7 +10,7 @@ variables the robust and cheap method is therefore a **bounded search**: an exha
 ``log f0`` around the best feasible grid point. A gradient NLP (IPOPT) would need a smooth reformulation
 with one constraint per frequency and still be local; it is not worth it for 1-2 variables.
 
-Reference: Canuto et al. (2018), Ch 14.6 (design by stability and performance inequalities); Brent,
+Reference: Canuto et al. (2018), Sec 14.3-14.4 (design by stability and performance inequalities); Brent,
 *Algorithms for Minimization without Derivatives* (1973).
 """
 

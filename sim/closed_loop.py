@@ -1,6 +1,6 @@
 """The closed-loop simulation engine: truth plant, multi-rate sensors, delayed digital controller, actuators.
 
-A :class:`ClosedLoop` wires (Canuto et al. 2018, Ch 12.1 and 14.1, the EMC control unit in its loop):
+A :class:`ClosedLoop` wires (Canuto et al. 2018, Sec 12.4 and 14.1, the EMC control unit in its loop):
 
 - the **truth**: a continuous :class:`~emcraft.symbolic.model.Model` of the plant, optionally preceded by
   a continuous **actuator** Model (first-order lags, saturation, quantisation: see :func:`actuator_model`)
@@ -186,7 +186,7 @@ class Sensor:
         Either a *stateless* continuous Model (an output map ``y_meas = h(t, -, u, w, p)``) or a discrete
         Model with ``model.T == period`` whose states (biases, random walks, quantiser memory) step at each
         sample: the measurement of a sample is ``h(t_i, xs_i, u_i, w_i, p)`` and the state becomes
-        ``F(t_i, xs_i, u_i, w_i, p)`` (Canuto et al. 2018, Ch 8.2, discrete sensor error models).
+        ``F(t_i, xs_i, u_i, w_i, p)`` (Canuto et al. 2018, Sec 8.2, discrete sensor error models).
     period : float
         Sampling period [s], an integer multiple of the loop's base period.
     noise : mapping of str to float, optional
@@ -206,7 +206,7 @@ class Sensor:
         far to propagate it (e.g. ``r + v age``). It is appended after the model outputs, logged in
         ``y_meas`` with unit ``s``, and read by the controller like any other measurement; it is exact
         (an integer count times ``T``) and identical in stepped, fused VM and fused compiled modes.
-        ``None`` (default): no channel (the sensor behaves as before). Canuto et al. (2018), Ch 12.1
+        ``None`` (default): no channel (the sensor behaves as before). Canuto et al. (2018), Sec 12.4
         (time-tagged measurements of a multi-rate control unit).
 
     Raises
@@ -506,7 +506,7 @@ class ClosedLoop:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 12.1 (simulator architecture) and Ch 14.1 (control unit, one-step delay).
+    Canuto et al. (2018), Sec 12.4 (simulator architecture) and Sec 14.1 (control unit, one-step delay).
     """
 
     def __init__(

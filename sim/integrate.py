@@ -378,7 +378,7 @@ def simulate_discrete(
     Returns
     -------
     Trajectory
-        ``n_steps + 1`` samples at ``t0 + i T``. Canuto et al. (2018), Ch 13.2.
+        ``n_steps + 1`` samples at ``t0 + i T``. Canuto et al. (2018), Sec 13.2.
     """
     if model.kind != "discrete":
         raise ModelError(f"simulate_discrete: {model.name} is continuous; use integrate() or discretize() it")

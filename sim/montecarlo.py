@@ -1,6 +1,6 @@
 """Monte Carlo campaigns over an uncertainty class, stored run by run in one chunked Zarr store.
 
-A campaign (Canuto et al. 2018, Ch 14.1: the uncertainty class of the model; Ch 12: verification of the
+A campaign (Canuto et al. 2018, Sec 14.1: the uncertainty class of the model; Ch 12: verification of the
 requirements by simulation) draws, for each run index ``k``:
 
 - the uncertain variables (parameters, initial states, ...) from a declared :class:`UncertaintyClass`,
@@ -137,7 +137,7 @@ _DISTS = (Normal, Uniform, LogUniform, Fixed, Custom)
 
 @dataclass(frozen=True)
 class UncertaintyClass:
-    """Named uncertain variables with their distributions (Canuto et al. 2018, Ch 14.1).
+    """Named uncertain variables with their distributions (Canuto et al. 2018, Sec 14.1).
 
     Parameters
     ----------

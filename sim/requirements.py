@@ -13,7 +13,7 @@ must hold for a fraction ``confidence`` of the time (0.997 for the usual "3 sigm
 
 Vector errors (``(n, 3)`` per-axis angles) are judged per axis or by their norm (``axis="norm"``).
 Every check returns a :class:`RequirementResult` with its value, bound, margin and pass/fail.
-Reference: Canuto et al. (2018), Ch 12.2; ECSS-E-ST-60-10C.
+Reference: Canuto et al. (2018), Sec 12.3; ECSS-E-ST-60-10C.
 """
 
 from __future__ import annotations

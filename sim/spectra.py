@@ -6,7 +6,7 @@ an ASD bound given by corner points and interpolated linearly in log-log axes (:
 verdict on a band is :func:`emcraft.sim.requirements.asd_bound` (log-bin averaged Welch estimate), so a
 mask is checked in one place only.
 
-Reference: Canuto et al. (2018), Ch 13.6 (spectral densities) and Ch 12 (GOCE spectral requirements);
+Reference: Canuto et al. (2018), Sec 13.7 (spectral densities) and Ch 12 (GOCE spectral requirements);
 Welch (1967).
 """
 

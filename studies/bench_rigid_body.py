@@ -9,7 +9,7 @@ state to 1e-12 (relative).
 Long runs: ``integrate(method="rk4", compiled=True, decimate=...)`` streams ``stream_steps`` steps in
 chunks with decimated storage, in a child process whose wall time and peak resident memory are measured
 (``resource.getrusage(RUSAGE_CHILDREN)``). Claim: 1e7 steps in under a minute and under 1 GB.
-Reference: Canuto et al. (2018), Sec 7.3 (the model).
+Reference: Canuto et al. (2018), Sec 7.2 and 7.7 (the model).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """GOCE-like aerodynamic drag and torque along a 255 km sun-synchronous orbit, and its embedded model.
 
-Claim (Canuto et al. 2018, Ch 4.4 and 4.8): the free-molecular drag of the 18-panel GOCE-like model
+Claim (Canuto et al. 2018, Sec 4.4 and 4.8): the free-molecular drag of the 18-panel GOCE-like model
 (octagonal body 5.3 m x 1 m, rear wings and fins; C_D = 2.2) along a 255 km, 96.7 deg, e = 0.001 orbit
 propagated with J2, in the co-rotating exponential atmosphere (Vallado table, ellipsoidal height) with a
 multiplicative thermospheric density fluctuation (first-order Gauss-Markov, 5 % rms, corner 0.05 mHz:
@@ -268,7 +268,7 @@ def check(result: StudyResult) -> list:
             "<=",
             1e-3,
             "-",
-            "embedded disturbance class of Ch 4.8 (integrators, oscillators)",
+            "embedded disturbance class of Sec 4.8 (integrators, oscillators)",
         ),
         holds("yaw torque restoring", result["yaw_torque_per_deg"] < 0, "rear fins: weathercock stability"),
         claim("IGRF |B| at 255 km, lowest", result["field_range_uT"][0], ">=", 15.0, "uT", "LEO field 20-50 uT"),

@@ -1,4 +1,4 @@
-"""Attitude kinematics with feedback: P, PI, PID and integrator-chain laws (Canuto et al. 2018, Ch 6.3-6.4).
+"""Attitude kinematics with feedback: P, PI, PID and integrator-chain laws (Canuto et al. 2018, Sec 6.3-6.4).
 
 The plant is the error-quaternion kinematics ``dq_BR/dt = 1/2 Xi(q_BR) omega`` (reference at rest), the
 command is the body rate (P, PI: first- and second-order chains) or the angular acceleration (PD, PID:
@@ -92,7 +92,7 @@ def chain_gains(poles, law: str, T: float | None = None) -> dict[str, float]:
     ``s^2 + k_d s + k_p/2`` and ``s^3 + k_d s^2 + k_p/2 s + k_i/2``. Discrete: the same polynomials in
     ``g = (z - 1)`` with the Euler-form sampled chain (``e(i+1) = e + T omega/2``, ``xi(i+1) = xi + T e``,
     ``omega(i+1) = omega + T alpha``), whose characteristic polynomial in ``g`` is the continuous one
-    with ``s -> g / T``. Canuto et al. (2018), Ch 6.4 and 14.4 (asymptotic pole placement).
+    with ``s -> g / T``. Canuto et al. (2018), Sec 6.4 and 14.4 (asymptotic pole placement).
     """
     n = ORDER[law]
     p = np.asarray(poles[:n], dtype=float)

@@ -1,4 +1,4 @@
-"""Quaternion state predictor (gyro + star tracker) by asymptotic pole placement vs the MEKF (Canuto et al. 2018, Ch 6.5).
+"""Quaternion state predictor (gyro + star tracker) by asymptotic pole placement vs the MEKF (Canuto et al. 2018, Sec 6.5).
 
 Data (one set, used by both estimators): the true attitude ``q_BN`` of a body turning at the GOCE-like
 orbital pitch rate ``(0, -n, 0)`` plus a 2 mHz wobble of 0.2 mrad/s per axis, integrated with CVODES;
@@ -120,7 +120,7 @@ def predictor_gains(sigma_v: float, sigma_u: float, sigma_n: float, T: float):
     ``gamma_1 + gamma_2 = 2 pi f_v T`` (ARW angle PSD ``sigma_v^2 / w^2`` crosses the star-tracker PSD
     ``sigma_n^2 T``) and ``gamma_1 gamma_2 = (2 pi f_u T)^2`` (bias random-walk angle PSD
     ``sigma_u^2 / w^4`` crosses it): the high- and low-frequency asymptotes of the prediction-error
-    sensitivity (Canuto et al. 2018, Ch 14.4-14.5).
+    sensitivity (Canuto et al. 2018, Sec 14.3-14.4).
     """
     x, u, w = symbols("theta"), symbols("omega_meas"), symbols("d_in")
     axis = Model.build("gyro_axis", x=x, u=u, w=w, rhs=u + w, y=x, outputs=["theta"])
@@ -134,7 +134,7 @@ def predictor_gains(sigma_v: float, sigma_u: float, sigma_n: float, T: float):
 
 
 def truth(cfg: Config, n_orb: float) -> tuple[np.ndarray, np.ndarray]:
-    """True ``q_BN`` at ``t_k = k T`` (CVODES) and the mean body rate over each period [rad/s] (Ch 6.2)."""
+    """True ``q_BN`` at ``t_k = k T`` (CVODES) and the mean body rate over each period [rad/s] (Sec 6.4)."""
     t = ca.SX.sym("t")
     q = symbols("q_BN_0 q_BN_1 q_BN_2 q_BN_3")
     ph = np.array([0.0, 1.3, 2.1])

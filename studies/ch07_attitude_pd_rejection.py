@@ -1,4 +1,4 @@
-"""PD attitude control with disturbance rejection and a star-tracker-only predictor (Canuto et al. 2018, Ch 7.6).
+"""PD attitude control with disturbance rejection and a star-tracker-only predictor (Canuto et al. 2018, Sec 7.6).
 
 Embedded model per body axis ``a`` (EMC toolkit :mod:`emcraft.design.emc`, ZOH at ``T = 0.5 s``): a
 double integrator ``J_a theta'' = tau_a + d_c + d_h`` driven by the digital torque command, with
@@ -114,7 +114,7 @@ class Config:
 def axis_design(cfg: Config, f_orb: float):
     """Embedded model, predictor, law and assembled controller of one axis (see the module docstring).
 
-    Returns ``(EmbeddedModel, Predictor, ControlLaw, Controller)``. Canuto et al. (2018), Ch 7.6, 14.5.
+    Returns ``(EmbeddedModel, Predictor, ControlLaw, Controller)``. Canuto et al. (2018), Sec 7.6, 14.4.
     """
     em = embedded_model(
         axis_model("axis"),
@@ -130,7 +130,7 @@ def axis_design(cfg: Config, f_orb: float):
 
 def three_axis_controller(ctrls: list[Controller], J_diag, T: float) -> Controller:
     """One onboard step: star-tracker quaternion -> small-angle error -> three axis controllers -> torque
-    ``tau_B = diag(J_diag) alpha`` (the nominal principal inertia [kg m^2]). Canuto et al. (2018), Ch 7.6."""
+    ``tau_B = diag(J_diag) alpha`` (the nominal principal inertia [kg m^2]). Canuto et al. (2018), Sec 7.6."""
     t = ca.SX.sym("t")
     q = symbols([f"q_BN_meas_{k}" for k in range(4)])
     theta = small_angle_error(q, ca.DM([1.0, 0.0, 0.0, 0.0]))

@@ -1,4 +1,4 @@
-"""B-dot detumbling with saturated magnetic torquers along a GOCE-like LEO orbit (Canuto et al. 2018, Ch 7.7).
+"""B-dot detumbling with saturated magnetic torquers along a GOCE-like LEO orbit (Canuto et al. 2018, Sec 7.6 and 9.7).
 
 Truth (closed-loop engine, :class:`emcraft.sim.closed_loop.ClosedLoop`): the GOCE-like rigid body
 (``J_B`` of the launch mass-properties file, ``J_min = 173.8 kg m^2`` about the long axis) on a 255 km

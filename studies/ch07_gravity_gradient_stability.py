@@ -1,4 +1,4 @@
-"""Gravity-gradient attitude stability: the Lagrange and DeBra-Delp regions (Canuto et al. 2018, Ch 7.4).
+"""Gravity-gradient attitude stability: the Lagrange and DeBra-Delp regions (Canuto et al. 2018, Sec 7.5).
 
 Claim: over a grid of physically realisable inertia ratios ``(kR, kY)`` in ``[-1, 1]^2`` (41 x 41 points;
 quick 21 x 21), the eigenvalues of the exact Jacobian (``emcraft.design.linearize``) of the nonlinear

@@ -76,7 +76,7 @@ def _random_attitude(rng) -> np.ndarray:
 
 
 def uncertainty() -> UncertaintyClass:
-    """The uncertainty class of the module docstring (Canuto et al. 2018, Ch 14.1).
+    """The uncertainty class of the module docstring (Canuto et al. 2018, Sec 14.1).
 
     Returns
     -------

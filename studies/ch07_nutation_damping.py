@@ -1,4 +1,4 @@
-"""Active nutation damping of a spinning spacecraft (Canuto et al. 2018, Ch 7.5).
+"""Active nutation damping of a spinning spacecraft (Canuto et al. 2018, Sec 7.4 and 7.6).
 
 A body with ``J_B = diag(1200, 1000, 1500) kg m^2`` spins at 2 rpm about its major axis z with a 5 deg
 nutation angle. The transverse torque law ``tau_xy = -sat(k (omega_x, omega_y))`` with

@@ -1,4 +1,4 @@
-"""Torque-free motion of an asymmetric rigid body (Canuto et al. 2018, Ch 7.3).
+"""Torque-free motion of an asymmetric rigid body (Canuto et al. 2018, Sec 7.4).
 
 Claim: for ``J_B = diag(100, 200, 300) kg m^2`` spinning at 0.1 rad/s near the intermediate axis, a
 fixed-step RK4 (0.1 s, compiled ``mapaccum``) over 1e6 steps (27.8 h) keeps the inertial angular momentum

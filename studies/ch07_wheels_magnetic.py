@@ -1,4 +1,4 @@
-"""Reaction wheels + magnetic torquers with wheel desaturation, EMC disturbance rejection (Canuto et al. 2018, Ch 7.7).
+"""Reaction wheels + magnetic torquers with wheel desaturation, EMC disturbance rejection (Canuto et al. 2018, Sec 7.7).
 
 Truth (closed-loop engine :class:`emcraft.sim.closed_loop.ClosedLoop`): the GOCE-like rigid body with four
 reaction wheels on the standard pyramid (:func:`emcraft.symbolic.rigid_body.rigid_body_model`,
@@ -120,7 +120,7 @@ class Config:
 
 
 def axis_controller(cfg: Config) -> Controller:
-    """One axis: double integrator + integrated-random-walk disturbance, predictor + PD + rejection (Ch 14.5)."""
+    """One axis: double integrator + integrated-random-walk disturbance, predictor + PD + rejection (Sec 14.3-14.4)."""
     em = embedded_model(
         axis_model("axis"),
         cfg.T,
@@ -150,7 +150,7 @@ def onboard(cfg: Config, J_diag, wheels: WheelArray, ctrls) -> Controller:
     Controller
         Measurements ``q_BN_meas_0..3``, ``b_meas_B_x..z``, ``h_w_k_meas``; commands ``m_B_x..z``,
         ``tau_w_1..4``; diagnostics of the axes, the distribution scale ``s_wheels``, ``theta_meas_*``.
-        Canuto et al. (2018), Ch 7.7, 9.5, 9.7.
+        Canuto et al. (2018), Sec 7.7, 9.5, 9.7.
     """
     t = ca.SX.sym("t")
     q = symbols([f"q_BN_meas_{k}" for k in range(4)])

@@ -1,6 +1,6 @@
 """ch08-rate-integrating-gyro: a rate-integrating gyro closed in an EMC loop has the designed bandwidth and noise.
 
-Claim (Canuto et al. 2018, Ch 8.3, the book's exercise): a floated single-degree-of-freedom RIG
+Claim (Canuto et al. 2018, Sec 8.5, the book's exercise): a floated single-degree-of-freedom RIG
 (H = 0.01 N m s, J_g = 1e-5 kg m^2, float time constant J/c = 5 ms; pickoff noise 1e-7 rad) is captured
 at T = 1 ms by an EMC loop -- embedded model (theta, theta', d) with a dynamic-feedback noise estimator
 state (the disturbance d = H omega_I / J_g is a double integrator), control law with disturbance

@@ -1,6 +1,6 @@
 """ch08-sensor-discretisation: Allan deviation of simulated gyro/accelerometer outputs matches the parameters.
 
-Claim (Canuto et al. 2018 Ch 8.2; IEEE Std 952): the exact discrete error models of
+Claim (Canuto et al. 2018 Sec 8.2; IEEE Std 952): the exact discrete error models of
 :mod:`emcraft.symbolic.sensor_errors` reproduce their data-sheet parameters. For three sensors simulated
 with the numpy noise generator (several seeds, three axes):
 

@@ -1,4 +1,4 @@
-"""Along-track drag-free control of a GOCE-like spacecraft with ion thrusters (Canuto et al. 2018, Ch 11.2;
+"""Along-track drag-free control of a GOCE-like spacecraft with ion thrusters (Canuto et al. 2018, Sec 11.2;
 Canuto, Automatica 44(7) 2008).
 
 Truth (``emcraft.symbolic.dragfree.drag_free_truth``): 255 km circular orbit, mass 1050.8 kg, mean drag

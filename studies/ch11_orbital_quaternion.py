@@ -1,4 +1,4 @@
-"""Orbital quaternion prediction from GNSS position/velocity (Canuto et al. 2018, Ch 11.3).
+"""Orbital quaternion prediction from GNSS position/velocity (Canuto et al. 2018, Sec 11.3).
 
 Truth: a GOCE-like 255 km sun-synchronous orbit propagated with J2..J6 (CVODES); the true orbital
 quaternion ``q_ON`` and rate ``omega_ON_O`` follow from ``(r, v, a)``. GNSS fixes at 1 Hz

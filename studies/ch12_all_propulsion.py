@@ -1,6 +1,6 @@
 """GOCE-like all-propulsion variant: drag-free along track with two mini ion thrusters plus 6-DOF fine control
 with an 8 micro-thruster Walsh assembly and the propellant-optimal runtime distribution law (Canuto et al.
-2018, Ch 9.4, 11.2, 12; Canuto, Automatica 44(7) 2008).
+2018, Sec 9.3, 11.2 and Ch 12; Canuto, Automatica 44(7) 2008).
 
 Truth (:func:`all_propulsion_truth`, one continuous CasADi Model): the attitude of the body B about the
 orbital frame O (:func:`~emcraft.symbolic.rigid_body.orbital_attitude_model`, GOCE launch inertia with its
@@ -21,7 +21,7 @@ layout synthesised by :func:`~emcraft.design.layout.synthesize_walsh_layout` for
 (0.05, 0.45, 0.2) mN and (0.1, 0.3, 0.3) mN m (half-sizes 2.5 / 0.2 / 0.45 m, worst-case thrust 352 uN).
 Sensors: the ch11 accelerometer (three axes, velocity increments at 10 Hz) and one star tracker (2 arcsec cross,
 15 arcsec about the boresight, 2 Hz, boresight to the zenith: yaw gets the boresight noise; the orbital
-quaternion is taken as known on board, from the Ch 11.3 predictor).
+quaternion is taken as known on board, from the Sec 11.3 predictor).
 
 Onboard step (:func:`fused_controller`, one CasADi Function, run fused and compiled to C): the ch11 drag-free
 controller along track (imported, :func:`emcraft.studies.goce.dragfree.design`), the same design for the
@@ -254,7 +254,7 @@ def all_propulsion_truth(cfg: Config, orb: dict, B: np.ndarray) -> Model:
     The environment force is given in the orbital frame O (along-track drag, cross-track and radial parts)
     and rotated into B with ``dcm_BO``; its torque about the centre of mass uses the centre of pressure
     ``r_cp_B`` (weathercock stiffness from the fins), the ion thrust line its offset ``ion_arm_B``.
-    Canuto et al. (2018), Ch 7.4 (gravity gradient), 11.2 (drag-free), 12 (GOCE-like simulator).
+    Canuto et al. (2018), Sec 7.5 (gravity gradient), 11.2 (drag-free), 12 (GOCE-like simulator).
     """
     n, D0, m = orb["n"], orb["drag_mean"], cfg_mass(cfg)
     att = orbital_attitude_model(goce_inertia(cfg.inertia_epoch), orbit_rate=n)
@@ -395,7 +395,7 @@ def fused_controller(cfg: Config, along: Controller, lateral: dict, attitude: di
     Controller
         Period ``cfg.T``, ``delay_steps = 1``. Measurements ``v_meas_x/y/z`` [m/s] (accumulated accelerometer
         increments), ``q_BN_meas_0..3`` (star tracker, here the attitude relative to the orbital frame,
-        assumed known on board from the orbital-quaternion predictor of Ch 11.3). Commands ``F_ion_cmd_1,
+        assumed known on board from the orbital-quaternion predictor of Sec 11.3). Commands ``F_ion_cmd_1,
         F_ion_cmd_2`` [N] (half the along-track command each) and ``u_cmd_0..7`` [N] (the runtime law
         ``alloc_propellant(v_B)`` of the demand ``v_B = [0, F_y, F_z, tau_B]``). Diagnostics ``s`` (demand
         scale), ``v_B_*`` (demand), ``theta_meas_*`` [rad].

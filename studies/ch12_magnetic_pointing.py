@@ -168,7 +168,7 @@ def _goce_config(cfg: Config) -> goce.Mission:
 def linear_attitude(cfg: Config, orb: dict) -> tuple[np.ndarray, np.ndarray]:
     """Small-angle attitude dynamics about the orbital frame (:func:`emcraft.studies.goce.linear_attitude`).
 
-    Returns ``A`` (6, 6) and ``B_tau`` (6, 3). Canuto et al. (2018), Ch 7.4.
+    Returns ``A`` (6, 6) and ``B_tau`` (6, 3). Canuto et al. (2018), Sec 7.5.
     """
     return goce.linear_attitude(orb)
 
@@ -176,7 +176,7 @@ def linear_attitude(cfg: Config, orb: dict) -> tuple[np.ndarray, np.ndarray]:
 def field_orbital(cfg: Config, orb: dict, t: np.ndarray) -> np.ndarray:
     """Predicted field in the orbital frame [T], ``(n, 3)`` (:func:`emcraft.studies.goce.field_orbital`).
 
-    Canuto et al. (2018), Ch 4.6.
+    Canuto et al. (2018), Sec 4.6.
     """
     return goce.field_orbital(orb, t)
 

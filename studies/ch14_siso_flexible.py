@@ -1,5 +1,5 @@
 """SISO attitude axis with a neglected flexible appendage: EMC design by asymptotic pole placement
-(Canuto et al. 2018, Ch 14.7).
+(Canuto et al. 2018, Ch 14).
 
 Truth: one attitude axis ``J theta'' = tau + tau_d`` (``J = 200 kg m^2``) with one lightly damped appendage
 mode (``f_r = 1.5 Hz``, ``zeta = 0.005``, participation ``mu = 0.3``: the measured hub attitude is
@@ -150,7 +150,7 @@ def flexible_axis(cfg: Config) -> Model:
 
     States ``theta, omega, q, q_dot`` [rad, rad/s]; output ``theta_meas = theta + q`` (hub attitude) [rad].
 
-    Canuto et al. (2018), Ch 14.7.
+    Canuto et al. (2018), Ch 14.
     """
     x = symbols("theta omega q q_dot")
     u, w = symbols("tau"), symbols("tau_d")
@@ -164,7 +164,7 @@ def flexible_axis(cfg: Config) -> Model:
 def rigid_axis(cfg: Config) -> Model:
     """Continuous embedded-model source: ``J theta'' = tau + tau_d`` (the mode neglected).
 
-    Canuto et al. (2018), Ch 14.7.
+    Canuto et al. (2018), Ch 14.
     """
     x = symbols("theta omega")
     u, w = symbols("tau"), symbols("tau_d")
@@ -194,7 +194,7 @@ def true_plant_discrete(cfg: Config, latency: float | None = None) -> Model:
     Over ``[t_i, t_i + latency)`` the plant still sees the previous applied command (state ``tau_prev``),
     then the new one. Disturbance ``tau_d`` held over the period. Output ``theta_meas`` (noise free).
 
-    Canuto et al. (2018), Ch 14.7.
+    Canuto et al. (2018), Ch 14.
     """
     lat = cfg.latency if latency is None else float(latency)
     if not 0 <= lat < cfg.T:
@@ -218,7 +218,7 @@ def true_plant_discrete(cfg: Config, latency: float | None = None) -> Model:
 def noise_psds(cfg: Config) -> dict:
     """One-sided PSDs: star tracker ``S_v`` [rad^2/Hz], torque-increment noise ``S_w`` [N^2 m^2 /Hz * s^-2].
 
-    Canuto et al. (2018), Ch 14.7.
+    Canuto et al. (2018), Ch 14.
     """
     sig_v = cfg.sigma_st_arcsec * ARCSEC
     S_v = 2 * sig_v**2 * cfg.T
@@ -230,7 +230,7 @@ def noise_psds(cfg: Config) -> dict:
 def design(cfg: Config, f0_pred: float, alpha: float | None = None):
     """Embedded model, predictor (3 poles around ``f0_pred``), control law, reference generator, Controller.
 
-    Canuto et al. (2018), Ch 14.7.
+    Canuto et al. (2018), Ch 14.
     """
     T = cfg.T
     alpha = cfg.alpha if alpha is None else alpha
@@ -253,7 +253,7 @@ def design(cfg: Config, f0_pred: float, alpha: float | None = None):
 def uncertainties(cfg: Config):
     """Neglected dynamics: the appendage mode and the residual latency.
 
-    Canuto et al. (2018), Ch 14.7.
+    Canuto et al. (2018), Ch 14.
     """
     return [resonance_uncertainty(cfg.f_mode, cfg.zeta, cfg.mu), delay_uncertainty(cfg.latency)]
 
@@ -286,7 +286,7 @@ def performance_checks(cfg: Config, d: dict, f: np.ndarray):
 def analyse(cfg: Config, d: dict, f: np.ndarray) -> dict:
     """Stability inequality (bounds and exact count), true-loop eigenvalues, performance predictions.
 
-    Canuto et al. (2018), Ch 14.7.
+    Canuto et al. (2018), Ch 14.
     """
     ctrl, em = d["controller"], d["em"]
     nom = nominal_plant(em)
@@ -317,7 +317,7 @@ def simulate(cfg: Config, d: dict, n: int, rng: np.random.Generator, latency: fl
     The controller is the assembled CasADi ``Controller`` (one-step delay: the command computed at ``t_i``
     is applied from ``t_{i+1}``); the whole loop is rolled with ``mapaccum``.
 
-    Canuto et al. (2018), Ch 14.7.
+    Canuto et al. (2018), Ch 14.
     """
     ctrl = d["controller"]
     true = true_plant_discrete(cfg, latency)

@@ -240,7 +240,7 @@ class Config:
 def raan(cfg: Config) -> float:
     """Right ascension of the ascending node [rad]: ``raan_deg``, or dawn-dusk for the epoch's Sun.
 
-    Canuto et al. (2018), Ch 3.6 (sun-synchronous dawn-dusk orbits).
+    Canuto et al. (2018), Sec 5.3 (sun-synchronous dawn-dusk orbits).
     """
     if cfg.raan_deg is not None:
         return float(cfg.raan_deg) * DEG
@@ -368,7 +368,7 @@ def gnss_receiver(cfg: Config) -> GnssReceiver:
     """The GNSS receiver of the ``"gnss"`` variant: ``GnssReceiver`` defaults (2 m, 0.05 m/s white per fix,
     3 m Gauss-Markov over 600 s) with fixes every ``gnss_fix_period`` (1 s).
 
-    Canuto et al. (2018), Ch 8.4 and 11.3.
+    Canuto et al. (2018), Sec 8.4 and 11.3.
     """
     return replace(GnssReceiver(), T=cfg.gnss_fix_period)
 
@@ -407,7 +407,7 @@ def orbital_predictor(cfg: Config) -> tuple[Controller, np.ndarray]:
     -------
     (Controller, numpy.ndarray)
         The predictor and its design gains ``(l0, l1, l2)`` [-, 1/s, 1/s^2] (per fix with ``gnss_use_age``).
-        Canuto et al. (2018), Ch 11.3.
+        Canuto et al. (2018), Sec 11.3.
     """
     T = cfg.mission.T
     Tf = cfg.gnss_fix_period if cfg.gnss_use_age else T
@@ -442,7 +442,7 @@ def gnss_referenced_controller(mission_ctrl: Controller, oq: Controller) -> Cont
         measurements, ``r_meas_N_x..z`` [m], ``v_meas_N_x..z`` [m/s] (and ``gnss_age`` [s] with a fix-age
         predictor); the ``goce`` references and commands; diagnostics: the ``goce`` ones, ``q_ON_hat_0..3``,
         ``omega_ON_O_hat_x..z`` [rad/s], ``oq_e_m_x..z`` [rad] (``oq_fix_new`` with a fix-age predictor) and
-        ``q_BO_meas_0..3``. Canuto et al. (2018), Ch 11.3 and 12.
+        ``q_BO_meas_0..3``. Canuto et al. (2018), Sec 11.3 and Ch 12.
     """
     if abs(mission_ctrl.T - oq.T) > 1e-12 * mission_ctrl.T:
         raise InputError(f"oq.T: expected the mission period {mission_ctrl.T} s, got {oq.T} s")
@@ -475,7 +475,7 @@ def build(cfg: Config) -> dict:
     """The ``goce`` controller, sensors and actuator electronics around the 6-DOF truth; with
     ``orbit_reference="gnss"`` the onboard step is :func:`gnss_referenced_controller`.
 
-    Canuto et al. (2018), Ch 11.3 and 12.
+    Canuto et al. (2018), Sec 11.3 and Ch 12.
     """
     g = goce.build(cfg.mission)
     mc, act = cfg.mission, g["actuator"]

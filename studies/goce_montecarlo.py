@@ -214,7 +214,7 @@ def campaign_loop(mission: goce.Mission) -> dict:
     -------
     dict
         ``goce.build(mission)`` with ``"loop"`` replaced by the parameterised loop and ``"nominal_loop"``
-        the original. Canuto et al. (2018), Ch 12.1 (simulator) and 14.1 (uncertainty class).
+        the original. Canuto et al. (2018), Sec 12.4 (simulator) and 14.1 (uncertainty class).
     """
     b = goce.build(mission)
     loop = b["loop"]
@@ -250,7 +250,7 @@ def _unit_axis_angle(lo_deg: float, hi_deg: float):
 
 
 def uncertainty(cfg: Config) -> UncertaintyClass:
-    """The uncertainty class of the module docstring (Canuto et al. 2018, Ch 14.1).
+    """The uncertainty class of the module docstring (Canuto et al. 2018, Sec 14.1).
 
     Returns
     -------
@@ -289,7 +289,7 @@ def truth_inertia(sample: dict) -> np.ndarray:
     """Truth inertia ``J_B`` [kg m^2] of a sample (validated: SPD and triangle inequality).
 
     ``J_xx = f_x J0_xx``, ``J_yy = f_t (1 + f_d) J0_yy``, ``J_zz = f_t (1 - f_d) J0_zz``, products
-    ``J0_ij + delta_ij`` (matrix entries, body axes). Canuto et al. (2018), Ch 7.2.
+    ``J0_ij + delta_ij`` (matrix entries, body axes). Canuto et al. (2018), Sec 7.2.
 
     Raises
     ------
@@ -343,7 +343,7 @@ def requirement_margins(
 ) -> tuple[dict, dict]:
     """:func:`emcraft.studies.goce.mission_metrics` plus ``all_met`` (every requirement of :data:`REQUIREMENTS`).
 
-    Canuto et al. (2018), Ch 12.2; ECSS-E-ST-60-10C.
+    Canuto et al. (2018), Sec 12.3; ECSS-E-ST-60-10C.
     """
     m, arrays = goce.mission_metrics(ds, mission, settle, mass)
     passes = requirement_passes(m)

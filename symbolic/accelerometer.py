@@ -1,4 +1,4 @@
-"""Six-degree-of-freedom electrostatic accelerometer in the GOCE class (Canuto et al. 2018, Ch 8.3).
+"""Six-degree-of-freedom electrostatic accelerometer in the GOCE class (Canuto et al. 2018, Sec 8.4).
 
 A proof mass (PM) floats in a cage fixed to the spacecraft; capacitive pickoffs measure its position
 ``r`` and attitude ``phi`` relative to the cage, and electrodes apply forces and torques that keep it
@@ -55,7 +55,7 @@ ACC_DEFAULTS = {
 
 
 def electrostatic_stiffness(area: float, gap: float, v_p: float) -> float:
-    """Negative stiffness ``2 eps0 A V_p^2 / d^3`` [N/m] of a pair of polarised electrodes (Ch 8.3).
+    """Negative stiffness ``2 eps0 A V_p^2 / d^3`` [N/m] of a pair of polarised electrodes (Sec 8.4).
 
     Parameters
     ----------
@@ -88,7 +88,7 @@ def electrostatic_accelerometer(name: str = "eacc", defaults: dict | None = None
         ``a_el_x..z`` [m/s^2], ``alpha_el_x..z`` [rad/s^2] (electrode commands); disturbances
         ``a_ng_B_x..z`` [m/s^2], ``alpha_B_x..z`` [rad/s^2], ``omega_B_x..z`` [rad/s] (cage motion),
         ``v_r_x..z`` [m], ``v_phi_x..z`` [rad] (pickoff noise), ``n_a_x..z``, ``n_alpha_x..z`` (actuator
-        noise); outputs ``r_meas_x..z``, ``phi_meas_x..z``. Canuto et al. (2018) Ch 8.3.
+        noise); outputs ``r_meas_x..z``, ``phi_meas_x..z``. Canuto et al. (2018) Sec 8.4.
     """
     vals = dict(ACC_DEFAULTS)
     if defaults:
@@ -146,7 +146,7 @@ def suspension_embedded_models(T: float, w0sq_lin: float | None = None, w0sq_ang
     Returns
     -------
     em_lin, em_ang : CaptureEmbeddedModel
-        Canuto et al. (2018) Ch 8.3.
+        Canuto et al. (2018) Sec 8.4.
     """
     wl = ACC_DEFAULTS["w0sq_lin"] if w0sq_lin is None else w0sq_lin
     wa = ACC_DEFAULTS["w0sq_ang"] if w0sq_ang is None else w0sq_ang
@@ -174,7 +174,7 @@ def suspension_controller(em_lin, em_ang, L_lin, K_lin, L_ang, K_ang, name: str 
         ``delay_steps = 0``); diagnostics: the accelerometer outputs ``a_meas_*`` [m/s^2] and
         ``alpha_meas_*`` [rad/s^2] (the applied commands, equal to the cage's non-gravitational
         accelerations in steady state) and the disturbance estimates ``a_hat_* = -d_hat``.
-        Canuto et al. (2018) Ch 8.3, 14.
+        Canuto et al. (2018) Sec 8.4, Ch 14.
     """
     if abs(em_lin.T - em_ang.T) > 1e-12 * em_lin.T:
         raise InputError(f"em_lin, em_ang: different periods {em_lin.T} and {em_ang.T} s")

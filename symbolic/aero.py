@@ -1,4 +1,4 @@
-"""Aerodynamic force and torque on a flat-panel spacecraft in free-molecular flow (Ch 4.4).
+"""Aerodynamic force and torque on a flat-panel spacecraft in free-molecular flow (Sec 4.4).
 
 Each panel ``k`` facing the flow (``cos theta_k = n_k . v_hat > 0``, with ``v`` the velocity of the
 spacecraft relative to the local atmosphere) receives the drag
@@ -6,7 +6,7 @@ spacecraft relative to the local atmosphere) receives the drag
 ``f_k = -1/2 rho C_D A_k max(cos theta_k, 0) |v| v``
 
 applied at its centre of pressure ``c_k``, so the torque about the centre of mass is ``c_k x f_k``
-(Canuto et al. 2018, Ch 4.4; Wertz 1978, Sec. 17.2; Vallado 2013, Sec. 8.6.2). This is the classical
+(Canuto et al. 2018, Sec 4.4; Wertz 1978, Sec. 17.2; Vallado 2013, Sec. 8.6.2). This is the classical
 "drag coefficient" free-molecular model: the momentum of the incoming molecules is absorbed and the
 coefficient ``C_D ~ 2.2`` accounts for the re-emission (no lift). Panels do not shade each other.
 
@@ -109,7 +109,7 @@ def aero_force_torque(v_rel_B, rho, panels: PanelModel, cd: float = DRAG_COEFFIC
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.4; Wertz (1978), Sec. 17.2. A panel facing the flow at incidence ``theta``
+    Canuto et al. (2018), Sec 4.4; Wertz (1978), Sec. 17.2. A panel facing the flow at incidence ``theta``
     gets ``-1/2 rho C_D A cos(theta) |v| v``.
     """
     _check_panels(panels, cd)
@@ -238,7 +238,7 @@ def aero_force_torque_diffuse(v_rel_B, rho, panels: PanelModel, gas: DiffuseGas 
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.4 (panel model); Schaaf and Chambre, *Flow of Rarefied Gases* (1958);
+    Canuto et al. (2018), Sec 4.4 (panel model); Schaaf and Chambre, *Flow of Rarefied Gases* (1958);
     Sentman, LMSC-448514 (1961); Storch, RAND MR-1516 (2002). Panels do not shade each other.
     """
     _check_panels(panels, 1.0)
@@ -279,7 +279,7 @@ def aero_stiffness(panels: PanelModel, rho: float, speed: float, gas: DiffuseGas
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.4 and 7.4 (weathercock stiffness of the aerodynamic torque). The
+    Canuto et al. (2018), Sec 4.4 and 7.5 (weathercock stiffness of the aerodynamic torque). The
     hyperthermal model of :func:`aero_force_torque` has zero linear stiffness for aligned fins (its
     fin torque is quadratic in the angle), which is why the stiffness uses the diffuse model.
     """

@@ -235,7 +235,7 @@ def period_ratio(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 8.2 (sampled sensors) and Ch 14 (multi-rate EMC).
+    Canuto et al. (2018), Sec 8.2 (sampled sensors) and Ch 14 (multi-rate EMC).
     """
     from .errors import ModelError
 

@@ -71,7 +71,7 @@ def skew(v):
 
     Returns
     -------
-    Shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Ch 2.2.
+    Shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Sec 2.2.
     """
     return ca.vertcat(
         ca.horzcat(0, -v[2], v[1]),
@@ -91,7 +91,7 @@ def quat_mul(p, q):
 
     Returns
     -------
-    Shape ``(4,)`` or ``(n, 4)``: ``(p0 q0 - p.q, p0 q + q0 p + p x q)``. Canuto et al. (2018), Ch 2.6.
+    Shape ``(4,)`` or ``(n, 4)``: ``(p0 q0 - p.q, p0 q + q0 p + p x q)``. Canuto et al. (2018), Sec 2.4.
     """
     p0, p1, p2, p3 = p[0], p[1], p[2], p[3]
     q0, q1, q2, q3 = q[0], q[1], q[2], q[3]
@@ -114,7 +114,7 @@ def quat_conj(q):
 
     Returns
     -------
-    Shape ``(4,)`` or ``(n, 4)``. Canuto et al. (2018), Ch 2.6.
+    Shape ``(4,)`` or ``(n, 4)``. Canuto et al. (2018), Sec 2.4.
     """
     return ca.vertcat(q[0], -q[1], -q[2], -q[3])
 
@@ -132,7 +132,7 @@ def quat_compose(q_CB, q_BN):
 
     Returns
     -------
-    q_CN : shape ``(4,)`` or ``(n, 4)``. Canuto et al. (2018), Ch 2.6.
+    q_CN : shape ``(4,)`` or ``(n, 4)``. Canuto et al. (2018), Sec 2.4.
     """
     return quat_mul(q_BN, q_CB)
 
@@ -152,7 +152,7 @@ def dcm_from_quat(q_BN):
 
     Returns
     -------
-    dcm_BN : shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Ch 2.6, eq. of the rotation matrix.
+    dcm_BN : shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Sec 2.6, eq. of the rotation matrix.
     """
     q0, q1, q2, q3 = q_BN[0], q_BN[1], q_BN[2], q_BN[3]
     return ca.vertcat(
@@ -174,7 +174,7 @@ def quat_rotate(q_BN, v_N):
 
     Returns
     -------
-    v_B : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Ch 2.6.
+    v_B : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 2.6.
     """
     return ca.mtimes(dcm_from_quat(q_BN), v_N)
 
@@ -192,7 +192,7 @@ def quat_kinematics_matrix(q_BN):
 
     Returns
     -------
-    Xi : shape ``(4, 3)`` or ``(n, 4, 3)``. Canuto et al. (2018), Ch 6.2.
+    Xi : shape ``(4, 3)`` or ``(n, 4, 3)``. Canuto et al. (2018), Sec 6.4.
     """
     q0, q1, q2, q3 = q_BN[0], q_BN[1], q_BN[2], q_BN[3]
     return ca.vertcat(
@@ -249,7 +249,7 @@ def quat_normalize(q):
 
     Returns
     -------
-    Shape ``(4,)`` or ``(n, 4)``, unit norm, same sign as ``q``. Canuto et al. (2018), Ch 2.6.
+    Shape ``(4,)`` or ``(n, 4)``, unit norm, same sign as ``q``. Canuto et al. (2018), Sec 2.4.
     """
     if is_casadi(q):
         return q / ca.norm_2(q)
@@ -283,7 +283,7 @@ def _safe_norm(v):
 
 
 # ----------------------------------------------------------------------------------------------------
-# 3D vector and matrix algebra (Ch 2.2-2.4)
+# 3D vector and matrix algebra (Sec 2.2-2.3)
 # ----------------------------------------------------------------------------------------------------
 
 
@@ -300,7 +300,7 @@ def vee(M):
 
     Returns
     -------
-    v : shape ``(3,)`` or ``(n, 3)``, in the frame of ``M``. Canuto et al. (2018), Ch 2.2.
+    v : shape ``(3,)`` or ``(n, 3)``, in the frame of ``M``. Canuto et al. (2018), Sec 2.2.
     """
     return 0.5 * ca.vertcat(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
 
@@ -316,7 +316,7 @@ def triple_product(a, b, c):
 
     Returns
     -------
-    Shape ``()`` or ``(n,)``, in the product of the input units. Canuto et al. (2018), Ch 2.2.
+    Shape ``()`` or ``(n,)``, in the product of the input units. Canuto et al. (2018), Sec 2.2.
     """
     return ca.dot(a, ca.cross(b, c))
 
@@ -332,7 +332,7 @@ def vector_triple_product(a, b, c):
 
     Returns
     -------
-    Shape ``(3,)`` or ``(n, 3)``, same frame. Canuto et al. (2018), Ch 2.2.
+    Shape ``(3,)`` or ``(n, 3)``, same frame. Canuto et al. (2018), Sec 2.2.
     """
     return b * ca.dot(a, c) - c * ca.dot(a, b)
 
@@ -351,7 +351,7 @@ def adjugate(M):
 
     Returns
     -------
-    Shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Ch 2.3.
+    Shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Sec 2.3.
     """
     c1, c2, c3 = M[:, 0], M[:, 1], M[:, 2]
     return ca.horzcat(ca.cross(c2, c3), ca.cross(c3, c1), ca.cross(c1, c2)).T
@@ -368,7 +368,7 @@ def det3(M):
 
     Returns
     -------
-    Shape ``()`` or ``(n,)``; ``+1`` for a proper rotation. Canuto et al. (2018), Ch 2.3.
+    Shape ``()`` or ``(n,)``; ``+1`` for a proper rotation. Canuto et al. (2018), Sec 2.3.
     """
     return ca.dot(M[:, 0], ca.cross(M[:, 1], M[:, 2]))
 
@@ -388,7 +388,7 @@ def proj_parallel(u):
 
     Returns
     -------
-    P : shape ``(3, 3)`` or ``(n, 3, 3)``, unitless. Canuto et al. (2018), Ch 2.2 (projections).
+    P : shape ``(3, 3)`` or ``(n, 3, 3)``, unitless. Canuto et al. (2018), Sec 2.2 (projections).
     """
     return ca.mtimes(u, u.T) / ca.dot(u, u)
 
@@ -407,7 +407,7 @@ def proj_normal(u):
 
     Returns
     -------
-    shape ``(3, 3)`` or ``(n, 3, 3)``, unitless. Canuto et al. (2018), Ch 2.2 (projections).
+    shape ``(3, 3)`` or ``(n, 3, 3)``, unitless. Canuto et al. (2018), Sec 2.2 (projections).
     """
     return ca.DM.eye(3) - ca.mtimes(u, u.T) / ca.dot(u, u)
 
@@ -423,7 +423,7 @@ def orthogonality_error(M):
 
     Returns
     -------
-    Shape ``()`` or ``(n,)``, unitless; 0 for an exact rotation or reflection. Canuto et al. (2018), Ch 2.3.
+    Shape ``()`` or ``(n,)``, unitless; 0 for an exact rotation or reflection. Canuto et al. (2018), Sec 2.3.
     """
     return ca.mmax(ca.fabs(ca.mtimes(M.T, M) - ca.DM.eye(3)))
 
@@ -456,7 +456,7 @@ def check_orthogonal(name: str, M, tol: float = ORTHO_TOL, proper: bool = True) 
 
     Notes
     -----
-    Canuto et al. (2018), Ch 2.3 (orthogonal matrices). ``dcm_from_quat(quat_from_dcm(M))`` is a cheap
+    Canuto et al. (2018), Sec 2.3 (orthogonal matrices). ``dcm_from_quat(quat_from_dcm(M))`` is a cheap
     projection of a nearly orthogonal ``M`` onto the rotations.
     """
     if is_casadi(M):
@@ -481,7 +481,7 @@ def check_orthogonal(name: str, M, tol: float = ORTHO_TOL, proper: bool = True) 
 
 
 # ----------------------------------------------------------------------------------------------------
-# quaternions (Ch 2.6)
+# quaternions (Sec 2.4)
 # ----------------------------------------------------------------------------------------------------
 
 
@@ -504,7 +504,7 @@ def quat_inv(q):
 
     Returns
     -------
-    Shape ``(4,)`` or ``(n, 4)``; ``quat_mul(q, quat_inv(q)) = (1, 0, 0, 0)``. Canuto et al. (2018), Ch 2.6.
+    Shape ``(4,)`` or ``(n, 4)``; ``quat_mul(q, quat_inv(q)) = (1, 0, 0, 0)``. Canuto et al. (2018), Sec 2.4.
     """
     return ca.vertcat(q[0], -q[1], -q[2], -q[3]) / ca.dot(q, q)
 
@@ -520,7 +520,7 @@ def quat_positive(q):
 
     Returns
     -------
-    Shape ``(4,)`` or ``(n, 4)``: ``-q`` if ``q0 < 0`` else ``q``. Canuto et al. (2018), Ch 2.6.
+    Shape ``(4,)`` or ``(n, 4)``: ``-q`` if ``q0 < 0`` else ``q``. Canuto et al. (2018), Sec 2.4.
     """
     return ca.if_else(q[0] < 0, -q, q)
 
@@ -568,7 +568,7 @@ def quat_from_dcm(dcm_BN):
     Notes
     -----
     Shepperd, "Quaternion from rotation matrix", J. Guidance and Control 1(3), 1978; Markley & Crassidis
-    (2014), Sec. 2.9.3; Canuto et al. (2018), Ch 2.6. Inverse of :func:`dcm_from_quat` up to the sign.
+    (2014), Sec. 2.9.3; Canuto et al. (2018), Sec 2.6. Inverse of :func:`dcm_from_quat` up to the sign.
     """
     return quat_positive(_shepperd(dcm_BN))
 
@@ -588,7 +588,7 @@ def quat_from_axis_angle(axis, angle):
 
     Returns
     -------
-    q_BN : shape ``(4,)`` or ``(n, 4)``, scalar first. Canuto et al. (2018), Ch 2.5-2.6.
+    q_BN : shape ``(4,)`` or ``(n, 4)``, scalar first. Canuto et al. (2018), Sec 2.6.
     """
     n, _ = _safe_norm(axis)
     return ca.vertcat(ca.cos(angle / 2), ca.sin(angle / 2) * axis / n)
@@ -612,7 +612,7 @@ def axis_angle_from_quat(q_BN):
 
     Notes
     -----
-    ``a = 2 atan2(|e|, |q0|)`` is accurate at small and large angles alike. Canuto et al. (2018), Ch 2.5.
+    ``a = 2 atan2(|e|, |q0|)`` is accurate at small and large angles alike. Canuto et al. (2018), Sec 2.6.
     """
     q = quat_positive(q_BN)
     e = q[1:4]
@@ -639,7 +639,7 @@ def dcm_from_axis_angle(axis, angle):
 
     Returns
     -------
-    dcm_BN : shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Ch 2.5 (Rodrigues formula).
+    dcm_BN : shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Sec 2.6 (Rodrigues formula).
     """
     n, _ = _safe_norm(axis)
     e = axis / n
@@ -661,7 +661,7 @@ def quat_from_rotvec(phi):
 
     Returns
     -------
-    q_BN : shape ``(4,)`` or ``(n, 4)``, unit, scalar first. Canuto et al. (2018), Ch 2.5-2.6.
+    q_BN : shape ``(4,)`` or ``(n, 4)``, unit, scalar first. Canuto et al. (2018), Sec 2.6.
     """
     a, a2 = _safe_norm(phi)
     small = a2 < _SERIES
@@ -699,7 +699,7 @@ def rotvec_from_quat(q_BN):
     -----
     ``phi = 2 atan2(|e|, |q0|) e / |e|``; below ``|e| = 1e-4`` the series ``2/q0 (1 - x^2/3 + x^4/5)``,
     ``x = |e| / q0``, is used, so the value and the Jacobian are exact at ``q = (1, 0, 0, 0)``.
-    Canuto et al. (2018), Ch 2.5.
+    Canuto et al. (2018), Sec 2.6.
     """
     return _rotvec(q_BN)
 
@@ -722,7 +722,7 @@ def quat_slerp(q_a, q_b, s):
 
     Returns
     -------
-    q : shape ``(4,)`` or ``(n, 4)``, unit. Shoemake (1985), SIGGRAPH; Canuto et al. (2018), Ch 2.6 (SLERP).
+    q : shape ``(4,)`` or ``(n, 4)``, unit. Shoemake (1985), SIGGRAPH; Canuto et al. (2018), Sec 2.6 (SLERP).
     """
     phi = _rotvec(quat_compose(q_b, quat_conj(q_a)))
     return quat_compose(quat_from_rotvec(s * phi), q_a)
@@ -741,7 +741,7 @@ def great_circle_angle(u, v):
 
     Returns
     -------
-    Shape ``()`` or ``(n,)`` [rad], in ``[0, pi]``. Canuto et al. (2018), Ch 2.6 (great-circle arcs).
+    Shape ``()`` or ``(n,)`` [rad], in ``[0, pi]``. Canuto et al. (2018), Sec 2.6 (great-circle arcs).
     """
     w = ca.cross(u, v)
     return ca.atan2(ca.sqrt(ca.dot(w, w)), ca.dot(u, v))
@@ -778,7 +778,7 @@ def great_circle_arc(u, v, s):
     Returns
     -------
     w : shape ``(3,)`` or ``(n, 3)``, unit, in the frame of ``u`` and ``v``.
-        Canuto et al. (2018), Ch 2.6 (great-circle arcs).
+        Canuto et al. (2018), Sec 2.6 (great-circle arcs).
     """
     nu, _ = _safe_norm(u)
     nv, _ = _safe_norm(v)
@@ -792,7 +792,7 @@ def great_circle_arc(u, v, s):
 
 
 # ----------------------------------------------------------------------------------------------------
-# infinitesimal and error rotations (Ch 2.7, used by Ch 6)
+# infinitesimal and error rotations (Sec 2.7, used by Ch 6)
 # ----------------------------------------------------------------------------------------------------
 
 
@@ -811,7 +811,7 @@ def quat_error(q_BN, q_RN):
 
     Returns
     -------
-    q_BR : shape ``(4,)`` or ``(n, 4)``. Canuto et al. (2018), Ch 2.7 and Ch 6.3 (error quaternion).
+    q_BR : shape ``(4,)`` or ``(n, 4)``. Canuto et al. (2018), Sec 2.7 and Sec 6.5 (error quaternion).
     """
     return quat_compose(q_BN, quat_conj(q_RN))
 
@@ -821,7 +821,7 @@ def quat_error(q_BN, q_RN):
 def small_angle_error(q_BN, q_RN):
     """Small-angle attitude error vector ``theta_BR = 2 sign(q0) e`` of the error quaternion ``q_BR``.
 
-    First-order relations (Ch 2.7): ``q_BR = (1, theta/2) + O(|theta|^2)``, ``dcm_BR = I - skew(theta) +
+    First-order relations (Sec 2.7): ``q_BR = (1, theta/2) + O(|theta|^2)``, ``dcm_BR = I - skew(theta) +
     O(|theta|^2)``, and ``theta = rotvec_from_quat(q_BR) + O(|theta|^3)`` (the exact rotation vector).
     The sign makes it the shortest error (q and -q give the same ``theta``).
 
@@ -832,7 +832,7 @@ def small_angle_error(q_BN, q_RN):
 
     Returns
     -------
-    theta_BR : shape ``(3,)`` or ``(n, 3)`` [rad], body components. Canuto et al. (2018), Ch 2.7, Ch 6.3.
+    theta_BR : shape ``(3,)`` or ``(n, 3)`` [rad], body components. Canuto et al. (2018), Sec 2.7 and 6.5.
     """
     q = quat_positive(quat_compose(q_BN, quat_conj(q_RN)))
     return 2 * q[1:4]
@@ -853,7 +853,7 @@ def small_angle_error_dcm(dcm_BN, dcm_RN):
 
     Returns
     -------
-    theta_BR : shape ``(3,)`` or ``(n, 3)`` [rad], body components. Canuto et al. (2018), Ch 2.7.
+    theta_BR : shape ``(3,)`` or ``(n, 3)`` [rad], body components. Canuto et al. (2018), Sec 2.7.
     """
     D = ca.mtimes(dcm_BN, dcm_RN.T)
     return 0.5 * ca.vertcat(D[1, 2] - D[2, 1], D[2, 0] - D[0, 2], D[0, 1] - D[1, 0])
@@ -874,7 +874,7 @@ def quat_from_small_angle(theta):
 
     Returns
     -------
-    dq : shape ``(4,)`` or ``(n, 4)``, unit, scalar first. Canuto et al. (2018), Ch 2.7.
+    dq : shape ``(4,)`` or ``(n, 4)``, unit, scalar first. Canuto et al. (2018), Sec 2.7.
     """
     p = ca.vertcat(1, theta / 2)
     return p / ca.sqrt(ca.dot(p, p))
@@ -891,7 +891,7 @@ def dcm_from_small_angle(theta):
 
     Returns
     -------
-    shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Ch 2.7 (infinitesimal rotations).
+    shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Sec 2.7 (infinitesimal rotations).
     """
     return ca.DM.eye(3) - skew(theta)
 

@@ -1,7 +1,7 @@
 """Per-axis EMC attitude pieces: the three-axis machinery of a body-axis-decoupled attitude controller.
 
 - :func:`axis_model`: the controllable dynamics of one body axis in acceleration units (the embedded
-  model's double integrator, Canuto et al. 2018, Ch 7.6);
+  model's double integrator, Canuto et al. 2018, Sec 7.6);
 - :func:`stack_axes`: three assembled axis controllers (:func:`emcraft.design.emc.assemble_controller`)
   evaluated on the star-tracker small-angle error inside one onboard step;
 - :func:`torque_source`: the truth constant + orbital-harmonic disturbance torque.
@@ -25,7 +25,7 @@ AXES = "xyz"
 def axis_model(name: str) -> Model:
     """Continuous controllable dynamics of one axis in acceleration units: ``theta' = omega``,
     ``omega' = alpha + d_c + d_h`` (command ``alpha = tau / J_a`` [rad/s^2], disturbances [rad/s^2]).
-    Canuto et al. (2018), Ch 7.6 (embedded model of the attitude axis)."""
+    Canuto et al. (2018), Sec 7.6 (embedded model of the attitude axis)."""
     x = symbols("theta omega")
     u = symbols("alpha")
     w = symbols("d_c d_h")
@@ -53,7 +53,7 @@ def stack_axes(ctrls: list[Controller], t: ca.SX, theta: ca.SX):
         Stacked states (names suffixed ``_x/_y/_z``), next states, commands (3,) [rad/s^2], diagnostics.
     diagnostics : list of str
     z0 : numpy.ndarray
-        Stacked initial state. Canuto et al. (2018), Ch 7.6.
+        Stacked initial state. Canuto et al. (2018), Sec 7.6.
     """
     if len(ctrls) != 3:
         raise ModelError(f"ctrls: expected the three axis controllers (x, y, z), got {len(ctrls)}")
@@ -80,7 +80,7 @@ def stack_axes(ctrls: list[Controller], t: ca.SX, theta: ca.SX):
 
 
 def torque_source(c, a, n: float, phi: float = 0.3) -> Model:
-    """Truth disturbance torque ``tau = c + a sin(n t + phi)`` [N m] as a stateless Model (Ch 4.8)."""
+    """Truth disturbance torque ``tau = c + a sin(n t + phi)`` [N m] as a stateless Model (Sec 4.8)."""
     t = ca.SX.sym("t")
     y = ca.DM(c) + ca.DM(a) * ca.sin(n * t + phi)
     return Model.build(

@@ -9,7 +9,7 @@ electrostatic stiffness of an accelerometer; ``u`` the commanded acceleration, `
 measured: the gyroscopic torque of a RIG over its gimbal inertia, minus the cage's non-gravitational
 acceleration for an accelerometer). Embedded model at period ``T`` (exact ZOH of the ``u + d`` held
 over the period), with a dynamic-feedback noise-estimator state ``xn`` that makes ``d`` a double
-integrator (Canuto et al. 2018, Ch 8.3 and Ch 14):
+integrator (Canuto et al. 2018, Sec 8.3 and Ch 14):
 
     xc(i+1) = Ac xc + Bc (u + d) + (l_theta, l_omega) e_m,   d(i+1) = d + xn + l_d e_m,   xn(i+1) = xn + l_n e_m
 

@@ -12,7 +12,7 @@ A :class:`Controller` is a discrete step ``(t, z, y_meas, ref) -> (z_next, u, ou
 - ``out``: diagnostics worth logging (predicted outputs ``y_hat``, model error ``e_m``, disturbance
   estimates ``d_hat``, ...).
 
-Reference: Canuto et al. (2018), Ch 14.1 (the EMC control unit: embedded model, noise estimator,
+Reference: Canuto et al. (2018), Sec 14.1 (the EMC control unit: embedded model, noise estimator,
 control law, reference generator).
 """
 

@@ -23,7 +23,7 @@ on the first axis, no Python loop over problems). With CasADi arguments (``SX``/
 so it can be code-generated (:func:`casadi_function`, then ``emcraft.symbolic.codegen.compile_function``).
 The numpy and CasADi forms are tested equal.
 
-Measurement model (Shuster & Oh 1981, "QUEST measurement model"; Markley & Crassidis 2014, Sec 5.3):
+Measurement model (Shuster & Oh 1981, "QUEST measurement model"; Markley & Crassidis 2014, Sec. 5.3):
 ``b_i = dcm_BN r_i + db_i`` with ``db_i`` tangent to the sphere at the true direction,
 ``E[db_i db_i^T] = sigma_i^2 (I - b_i b_i^T)``: the direction error is a 2-D isotropic Gaussian of
 per-axis standard deviation ``sigma_i``, so the error angle is Rayleigh distributed with scale
@@ -445,7 +445,7 @@ def _quest_from_B(B, lam):
 
 def _esoq2_from_B(B, lam):
     """ESOQ2 (Mortari 2000): rotation axis as the null vector of a 3x3 matrix, with the 180 deg rotation
-    that moves the problem away from its zero-angle singularity (Markley & Crassidis 2014, Sec 5.5.4)."""
+    that moves the problem away from its zero-angle singularity (Markley & Crassidis 2014, Sec. 5.5.4)."""
     Bc = B if isinstance(B, tuple) else _soa(B)
     b00, b11, b22 = Bc[0], Bc[4], Bc[8]
     tr = b00 + b11 + b22
@@ -648,7 +648,7 @@ def _ca_esoq2_from_B(B, lam):
 def _ca_jacobi(A, n_sweeps):
     """Cyclic Jacobi eigen-decomposition of a symmetric matrix with a fixed number of sweeps.
 
-    Returns (eigenvalues list, V with eigenvectors as columns), unsorted. Golub & Van Loan, Sec 8.5.
+    Returns (eigenvalues list, V with eigenvectors as columns), unsorted. Golub & Van Loan, Sec. 8.5.
     """
     n = A.shape[0]
     V = ca.DM.eye(n)
@@ -677,7 +677,7 @@ def _ca_svd_rotation(B, n_sweeps):
     singular values, by one-sided (Hestenes) Jacobi on ``B`` itself: plane rotations from the right
     orthogonalise the columns of ``W = B V``, so that ``s_i = |W_i|`` and ``u_i = W_i / s_i``. Working on
     ``B`` rather than on ``B^T B`` keeps the conditioning of the problem (an eigen-decomposition of
-    ``B^T B`` squares it). Golub & Van Loan, Sec 8.6.3."""
+    ``B^T B`` squares it). Golub & Van Loan, Sec. 8.6.3."""
     W = [B[:, k] for k in range(3)]
     V = [ca.DM.eye(3)[:, k] for k in range(3)]
     for _ in range(n_sweeps):
@@ -773,7 +773,7 @@ def triad(v_B, v_N, weights=None, sigma=None):
     q_BN : shape ``(4,)`` or ``(n, 4)``
     P_B : shape ``(3, 3)`` or ``(n, 3, 3)``, rad^2, only if ``sigma`` is given (:func:`triad_covariance`).
 
-    References: Shuster & Oh 1981, Sec II; Markley & Crassidis 2014, Sec 5.2; Canuto et al. 2018, Ch 10.
+    References: Shuster & Oh 1981, Sec II; Markley & Crassidis 2014, Sec. 5.2; Canuto et al. 2018, Ch 10.
     """
     if is_casadi(v_B) or is_casadi(v_N):
         num = _numeric_casadi("triad", v_B, v_N, weights, sigma)
@@ -1038,7 +1038,7 @@ wahba_svd = _wahba_method(
     ``B = sum w_i b_i r_i^T = U S V^T``, ``dcm_BN = U diag(1, 1, det U det V) V^T``: the reference solution
     of the family. numpy: LAPACK batch SVD. CasADi (also the single numeric call): one-sided Jacobi on ``B``
     itself (``CASADI_JACOBI_SWEEPS`` fixed sweeps), which keeps the conditioning of ``B`` (the former
-    eigen-decomposition of ``B^T B`` squared it). Markley & Crassidis 2014, Sec 5.4.2.
+    eigen-decomposition of ``B^T B`` squared it). Markley & Crassidis 2014, Sec. 5.4.2.
 """,
 )
 
@@ -1050,7 +1050,7 @@ davenport_q = _wahba_method(
 
     ``K = [[tr B, z^T], [z, B + B^T - tr B I]]`` (scalar first), ``z = (B23 - B32, B31 - B13, B12 - B21)``,
     ``q^T K q = tr(dcm(q) B^T)``. numpy: LAPACK batch ``eigh``. CasADi: cyclic Jacobi with
-    ``CASADI_JACOBI_SWEEPS`` fixed sweeps. Markley & Crassidis 2014, Sec 5.4.1.
+    ``CASADI_JACOBI_SWEEPS`` fixed sweeps. Markley & Crassidis 2014, Sec. 5.4.1.
 """,
 )
 
@@ -1069,7 +1069,7 @@ quest = _wahba_method(
     round-off, harmful when the weights spread over many decades). ``gamma -> 0`` at 180 deg: the **method of sequential
     rotations** solves the problem with references rotated by 180 deg about x, y, z too and keeps the
     one with the largest ``|gamma|`` (its rotation angle furthest from 180 deg), so 180 deg attitudes are
-    exact. Markley & Crassidis 2014, Sec 5.5.1-5.5.3.
+    exact. Markley & Crassidis 2014, Sec. 5.5.1-5.5.3.
 """,
 )
 
@@ -1083,7 +1083,7 @@ esoq2 = _wahba_method(
     the axis ``e`` is the largest cross product of two rows of ``M`` and ``q ~ (z.e, (lambda - tr B) e)``.
     ESOQ2 is singular at zero rotation angle: the references are first rotated by the 180 deg rotation
     (about none / x / y / z) that minimises the rotated ``tr B``, and the result rotated back.
-    Markley & Crassidis 2014, Sec 5.5.4.
+    Markley & Crassidis 2014, Sec. 5.5.4.
 """,
 )
 
@@ -1132,7 +1132,7 @@ def wahba_covariance(v_B, sigma, weights=None):
     Returns
     -------
     P_B : shape ``(3, 3)`` or ``(n, 3, 3)``, rad^2, B components. Shuster & Oh 1981, eq. (69);
-    Markley & Crassidis 2014, Sec 5.5.5.
+    Markley & Crassidis 2014, Sec. 5.5.5.
     """
     b, r, w, sig, batched = _prepare(v_B, v_B, weights, sigma)
     _check_observable("v_B", b, w)
@@ -1154,7 +1154,7 @@ def triad_covariance(v_B, sigma):
     Returns
     -------
     P_B : shape ``(3, 3)`` or ``(n, 3, 3)``, rad^2. Shuster & Oh 1981, eq. (53); Markley & Crassidis 2014,
-    Sec 5.2.1.
+    Sec. 5.2.1.
     """
     b, _, _, sig, batched = _prepare(v_B, v_B, None, sigma, n_obs=2)
     _check_pair("v_B", b)
@@ -1190,7 +1190,7 @@ def wahba_loss(q_BN, v_B, v_N, weights=None):
 
     Returns
     -------
-    L : float or shape ``(n,)``, in the units of the weights. Markley & Crassidis 2014, Sec 5.4.
+    L : float or shape ``(n,)``, in the units of the weights. Markley & Crassidis 2014, Sec. 5.4.
     """
     b, r, w, _, batched = _prepare(v_B, v_N, weights, None)
     q, bq = as_batch("q_BN", q_BN, (4,))
@@ -1216,7 +1216,7 @@ def attitude_observability(v_B, weights=None):
 
     Returns
     -------
-    float or shape ``(n,)``. Markley & Crassidis 2014, Sec 5.5.5; Canuto et al. 2018, Ch 10.
+    float or shape ``(n,)``. Markley & Crassidis 2014, Sec. 5.5.5; Canuto et al. 2018, Ch 10.
     """
     b, _, w, _, batched = _prepare(v_B, v_B, weights, None)
     o = _observability(b, w)
@@ -1268,7 +1268,7 @@ def sample_directions(v_true, sigma, rng: np.random.Generator | int | None = Non
 
     Returns
     -------
-    numpy.ndarray of unit vectors. Shuster & Oh 1981, Sec III; Markley & Crassidis 2014, Sec 5.3.
+    numpy.ndarray of unit vectors. Shuster & Oh 1981, Sec III; Markley & Crassidis 2014, Sec. 5.3.
     """
     v = check_finite("v_true", v_true)
     if v.shape[-1:] != (3,):
@@ -1358,7 +1358,7 @@ def linearized_covariance(method: str, v_B, v_N, sigma, weights=None, eps: float
 
     Returns
     -------
-    P_B : shape ``(3, 3)`` or ``(n, 3, 3)``. Markley & Crassidis 2014, Sec 5.5.5.
+    P_B : shape ``(3, 3)`` or ``(n, 3, 3)``. Markley & Crassidis 2014, Sec. 5.5.5.
     """
     if method not in METHODS:
         raise InputError(f"method: unknown attitude-determination method {method!r}; known: {', '.join(METHODS)}")
@@ -1400,7 +1400,7 @@ def angular_rate(v_B_prev, v_B_next, dt, weights=None, sigma=None, method: str =
     omega_BN_B : shape ``(3,)`` or ``(n, 3)``, rad/s; and ``P_omega`` (rad^2/s^2) if ``sigma`` is given.
 
     References: Canuto et al. 2018, Ch 10 (angular rate from direction measurements); Markley & Crassidis
-    2014, Sec 5.6.
+    2014, Sec. 5.6.
     """
     if is_casadi(v_B_prev) or is_casadi(v_B_next):
         sig_eff = None if sigma is None else np.sqrt(2.0) * (sigma if is_casadi(sigma) else ca.DM(sigma))

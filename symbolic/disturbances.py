@@ -1,6 +1,6 @@
-"""Embedded model of disturbances: discrete-time stochastic state equations and their spectra (Ch 4.8).
+"""Embedded model of disturbances: discrete-time stochastic state equations and their spectra (Sec 4.8).
 
-Canuto et al. (2018), Ch 4.8 and 14.2: a disturbance ``d`` is the output of a discrete-time state equation
+Canuto et al. (2018), Sec 4.8 and 14.2: a disturbance ``d`` is the output of a discrete-time state equation
 ``x(i+1) = A x(i) + G w(i)``, ``d = C x + D w`` driven by unit-variance white noise ``w`` whose eigenvalues
 (all of ``A``) lie on (or, for a fitted truth model, just inside) the unit circle:
 
@@ -134,7 +134,7 @@ def component_psd(component, f, T: float) -> np.ndarray:
 
     Returns
     -------
-    S : numpy.ndarray, shape ``(m,)`` [unit^2/Hz]. Canuto et al. (2018), Ch 4.8 and 13.6.
+    S : numpy.ndarray, shape ``(m,)`` [unit^2/Hz]. Canuto et al. (2018), Sec 4.8 and 13.7.
     """
     T = _check_T(T)
     f = check_finite("f", f)
@@ -185,7 +185,7 @@ def disturbance_model(components: Sequence, T: float, name: str = "dist", output
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.8 (embedded disturbance model); ``augment`` embeds it in a plant.
+    Canuto et al. (2018), Sec 4.8 (embedded disturbance model); ``augment`` embeds it in a plant.
     """
     T = _check_T(T)
     comps = check_components(components)

@@ -1,4 +1,4 @@
-"""Along-track drag-free control: truth and embedded-model sources (Canuto et al. 2018, Ch 11.2; Canuto,
+"""Along-track drag-free control: truth and embedded-model sources (Canuto et al. 2018, Sec 11.2; Canuto,
 Automatica 44(7) 2008).
 
 The GOCE-like spacecraft flies drag-free along track: ion thrusters cancel the non-gravitational
@@ -74,7 +74,7 @@ def drag_free_truth(
     -----
     ``a_ng = (F_thr - D(t)) / m - d_sto``, ``D(t) = D0 (1 + h1 sin(n t) + h2 sin(2 n t + phi2))``,
     ``dF/dt = clip((F_act - F)/tau, -slew, slew)``, ``d d_sto/dt = -d_sto / tau_leak + w``.
-    Canuto et al. (2018), Ch 11.2; GOCE figures in ``studies/goce/data/goce.json``.
+    Canuto et al. (2018), Sec 11.2; GOCE figures in ``studies/goce/data/goce.json``.
     """
     for arg, v in (
         ("mass", mass),
@@ -147,7 +147,7 @@ def velocity_accumulator(T: float, name: str = "dv_accumulator") -> Model:
         Discrete; state ``v_acc`` [m/s], input ``dv_in`` [m/s] (wire it to ``dy_meas_x``), output
         ``v_meas`` [m/s]. Composed after
         the accelerometer error model (``ErrorModel.model``) it gives the measured accumulated velocity
-        the embedded model predicts. Canuto et al. (2018), Ch 8.3 (integrated measurements).
+        the embedded model predicts. Canuto et al. (2018), Sec 8.4 (integrated measurements).
     """
     c = symbols("v_acc")
     dv = symbols("dv_in")

@@ -1,4 +1,4 @@
-"""Euler angles, all 12 sequences both ways (Canuto et al. 2018, Ch 2.5).
+"""Euler angles, all 12 sequences both ways (Canuto et al. 2018, Sec 2.6).
 
 Convention. A sequence ``seq = "ijk"`` (digits 1..3, consecutive digits different) names the axes of the
 three rotations **in the order they are made**; ``angles = (a0, a1, a2)`` come in that order. Each is a
@@ -96,7 +96,7 @@ def elementary_dcm(angle, axis: int = 3):
 
     Returns
     -------
-    Shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Ch 2.5.
+    Shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Sec 2.6.
     """
     n = _axis(axis)
     c, s = ca.cos(angle), ca.sin(angle)
@@ -129,7 +129,7 @@ def dcm_from_euler(angles, seq: str = "321"):
 
     Returns
     -------
-    dcm_BN : shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Ch 2.5.
+    dcm_BN : shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Sec 2.6.
     """
     i, j, k = _parse(seq)
     return ca.mtimes(
@@ -159,7 +159,7 @@ def quat_from_euler(angles, seq: str = "321"):
     Returns
     -------
     q_BN : shape ``(4,)`` or ``(n, 4)``, unit, scalar first (sign not normalised). Canuto et al. (2018),
-        Ch 2.5-2.6.
+        Sec 2.6.
     """
     i, j, k = _parse(seq)
     return quat_mul(quat_mul(_qa(angles[0], i), _qa(angles[1], j)), _qa(angles[2], k))
@@ -229,7 +229,7 @@ def euler_from_quat(q_BN, seq: str = "321"):
     combinations ``(a, b, c, d)`` of the quaternion components; the middle angle is
     ``2 atan2(|(c, d)|, |(a, b)|)`` (minus ``pi/2`` for Tait-Bryan). Bernardes & Viollet, "Quaternion to
     Euler angles conversion: a direct, general and computationally efficient method", PLoS ONE 17(11),
-    2022, adapted to passive rotations; Canuto et al. (2018), Ch 2.5.
+    2022, adapted to passive rotations; Canuto et al. (2018), Sec 2.6.
     """
     return _euler_from_quat(q_BN, seq)
 
@@ -252,7 +252,7 @@ def euler_from_dcm(dcm_BN, seq: str = "321"):
     Returns
     -------
     angles : shape ``(3,)`` or ``(n, 3)`` [rad], ranges as :func:`euler_from_quat`. Canuto et al. (2018),
-        Ch 2.5.
+        Sec 2.6.
     """
     _parse(seq)
     return _euler_from_quat(quat_from_dcm(dcm_BN), seq)
@@ -276,7 +276,7 @@ def euler_rate_matrix(angles, seq: str = "321"):
 
     Returns
     -------
-    W : shape ``(3, 3)`` or ``(n, 3, 3)`` [-]. Canuto et al. (2018), Ch 2.5 and Ch 6.2 (Euler kinematics).
+    W : shape ``(3, 3)`` or ``(n, 3, 3)`` [-]. Canuto et al. (2018), Sec 2.6 and Sec 6.3 (Euler kinematics).
     """
     i, j, k = _parse(seq)
     e = [ca.DM([1.0 if m == n else 0.0 for m in range(3)]) for n in range(3)]
@@ -318,7 +318,7 @@ def euler_rates(angles, omega_BN_B, seq: str = "321"):
 
     Returns
     -------
-    Shape ``(3,)`` or ``(n, 3)`` [rad/s]. Canuto et al. (2018), Ch 2.5 and Ch 6.2 (Euler kinematics).
+    Shape ``(3,)`` or ``(n, 3)`` [rad/s]. Canuto et al. (2018), Sec 2.6 and Sec 6.3 (Euler kinematics).
     """
     W = euler_rate_matrix(angles, seq)
     return ca.mtimes(adjugate(W), omega_BN_B) / det3(W)
@@ -338,7 +338,7 @@ def is_gimbal_lock(angles, seq: str = "321", tol: float = GIMBAL_LOCK_TOL):
 
     Returns
     -------
-    bool or numpy.ndarray of bool, shape ``()`` or ``(n,)``. Canuto et al. (2018), Ch 2.5.
+    bool or numpy.ndarray of bool, shape ``()`` or ``(n,)``. Canuto et al. (2018), Sec 2.6.
     """
     i, j, k = _parse(seq)
     b, batched = as_batch("angles", angles, (3,))

@@ -1,6 +1,6 @@
-"""Internal dynamics: flexible appendage modes and propellant sloshing coupled with the rigid body (Ch 4.7).
+"""Internal dynamics: flexible appendage modes and propellant sloshing coupled with the rigid body (Sec 4.7).
 
-Hybrid-coordinate model (Canuto et al. 2018, Ch 4.7 and Ch 14.6; Likins 1970; Sidi 1997, Ch 11): the
+Hybrid-coordinate model (Canuto et al. 2018, Sec 4.7 and Ch 14; Likins 1970; Sidi 1997, Ch 11): the
 spacecraft is a rigid hub plus ``n`` modal coordinates ``eta_k`` (mass-normalised, [sqrt(kg) m]), each
 with natural frequency ``omega_k`` (constrained, hub held fixed), damping ``zeta_k``, rotational coupling
 ``L_k`` (body frame, [sqrt(kg) m]) and translational coupling ``P_k`` ([sqrt(kg)]):
@@ -120,7 +120,7 @@ def slosh_mode(name: str, mass: float, r_B, direction_B, omega_n: float, zeta: f
     Returns
     -------
     FlexMode
-        ``L_B = sqrt(m) r x e``, ``P_B = sqrt(m) e``. Sidi (1997), Sec. 11.3; Canuto et al. (2018), Ch 4.7.
+        ``L_B = sqrt(m) r x e``, ``P_B = sqrt(m) e``. Sidi (1997), Sec. 11.3; Canuto et al. (2018), Sec 4.7.
     """
     m = float(check_finite("mass", mass))
     if m <= 0:
@@ -206,7 +206,7 @@ def appendage_model(modes: Sequence[FlexMode], name: str = "appendage") -> Model
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.7. To close the loop with a rigid body use :func:`rigid_flexible_model`
+    Canuto et al. (2018), Sec 4.7. To close the loop with a rigid body use :func:`rigid_flexible_model`
     (feeding ``tau_flex`` back through ``connect`` would be an algebraic loop).
     """
     ms = _modes(modes)
@@ -253,7 +253,7 @@ def rigid_flexible_model(J_B, modes: Sequence[FlexMode], *, name: str = "rigid_f
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.7 and 14.6 (SISO case with a flexible appendage): with one axis of inertia
+    Canuto et al. (2018), Sec 4.7 and Ch 14 (SISO case with a flexible appendage): with one axis of inertia
     ``J`` and one mode of coupling ``l``, the free-free (unconstrained) frequency is
     ``omega sqrt(J / (J - l^2))`` (checked by a test through ``linearize``).
     """

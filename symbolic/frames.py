@@ -1,6 +1,6 @@
 """Reference frames: the frame letters of emcraft, orbital frame, spherical coordinates, ECI <-> ECEF.
 
-Canuto et al. (2018), Ch 2.8 (frames and time). This is the **one** module that defines the frame
+Canuto et al. (2018), Sec 2.5 (frames and time). This is the **one** module that defines the frame
 letters used in every name (``r_BN_N``: position of B relative to N, N components; ``dcm_BN`` maps N
 components to B components; ``q_BN`` the attitude of B relative to N):
 
@@ -28,7 +28,7 @@ components to B components; ``q_BN`` the attitude of B relative to N):
   (``-r/|r|``), ``o2`` opposite the orbital angular momentum (``-h/|h|``, ``h = r x v``), ``o1 = o2 x o3``
   (along the velocity for a circular orbit). Axis order (1 roll / along-track, 2 pitch / negative orbit
   normal, 3 yaw / nadir), as in Ch 7 and the rigid-body models (``omega_ON_O = (0, -n, 0)``).
-- **H** Hill / RSW frame of relative motion and orbit perturbations (Ch 3.6, 5): x radial (outward),
+- **H** Hill / RSW frame of relative motion and orbit perturbations (Sec 3.6, 5.5): x radial (outward),
   y along-track, z orbit normal. ``dcm_HN = perturbed.rsw_dcm(r, v)``. (It is ``O`` rotated by 90 deg
   about the orbit normal plus a sign change: ``x_H = -o3``, ``y_H = o1``, ``z_H = -o2``.)
 - **B** body: the spacecraft body axes (for GOCE-like: x the long axis along track).
@@ -68,7 +68,7 @@ FRAMES = {
     "R": "reference attitude tracked by the controller (error q_BR)",
     "Tn": "thruster n: z along the force on the spacecraft, origin at the point of application",
 }
-"""The frame letters of emcraft and their definitions (Canuto et al. 2018, Ch 2.8)."""
+"""The frame letters of emcraft and their definitions (Canuto et al. 2018, Sec 2.5)."""
 
 
 def _check_rv(r_BN_N, v_BN_N, *args):
@@ -112,7 +112,7 @@ def dcm_ON_from_rv(r_BN_N, v_BN_N):
 
     Returns
     -------
-    dcm_ON : shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Ch 2.8 and Ch 11 (orbital frame).
+    dcm_ON : shape ``(3, 3)`` or ``(n, 3, 3)``. Canuto et al. (2018), Sec 2.5 and Ch 11 (orbital frame).
     """
     o1, o2, o3, _ = _orbital_axes(r_BN_N, v_BN_N)
     return ca.horzcat(o1, o2, o3).T
@@ -155,7 +155,7 @@ def omega_ON_O(r_BN_N, v_BN_N, a_BN_N):
 
     Returns
     -------
-    omega_ON_O : shape ``(3,)`` or ``(n, 3)`` [rad/s]. Canuto et al. (2018), Ch 2.8 and Ch 11.
+    omega_ON_O : shape ``(3,)`` or ``(n, 3)`` [rad/s]. Canuto et al. (2018), Sec 2.5 and Ch 11.
     """
     _, _, _, h = _orbital_axes(r_BN_N, v_BN_N)
     r2 = ca.dot(r_BN_N, r_BN_N)
@@ -179,7 +179,7 @@ def spherical_from_cartesian(r):
 
     Returns
     -------
-    Shape ``(3,)`` or ``(n, 3)``: ``(rho [units of r], lon [rad], lat [rad])``. Canuto et al. (2018), Ch 2.8.
+    Shape ``(3,)`` or ``(n, 3)``: ``(rho [units of r], lon [rad], lat [rad])``. Canuto et al. (2018), Sec 2.5.
     """
     rho_xy = ca.sqrt(r[0] ** 2 + r[1] ** 2)
     return ca.vertcat(ca.sqrt(ca.dot(r, r)), ca.atan2(r[1], r[0]), ca.atan2(r[2], rho_xy))
@@ -197,7 +197,7 @@ def cartesian_from_spherical(s):
 
     Returns
     -------
-    r : shape ``(3,)`` or ``(n, 3)``, units of ``rho``. Canuto et al. (2018), Ch 2.8.
+    r : shape ``(3,)`` or ``(n, 3)``, units of ``rho``. Canuto et al. (2018), Sec 2.5.
     """
     rho, lon, lat = s[0], s[1], s[2]
     return rho * ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))
@@ -217,7 +217,7 @@ def dcm_EN(theta):
     -------
     Shape ``(3, 3)`` or ``(n, 3, 3)``. Precession-nutation and polar motion neglected (0.15-0.17 deg from
     the ITRF in 2026; module notes): :func:`dcm_EN_iau2006` or :func:`dcm_EN_model` do not neglect them.
-    Canuto et al. (2018), Ch 2.8; Vallado (2013), Sec. 3.7.
+    Canuto et al. (2018), Sec 2.5; Vallado (2013), Sec. 3.7.
     """
     return elementary_dcm(theta, 3)
 
@@ -237,7 +237,7 @@ def earth_angle(jd_ut1, model: str = "era"):
 
     Returns
     -------
-    theta : shape ``()`` or ``(n,)`` [rad]. Canuto et al. (2018), Ch 2.8.
+    theta : shape ``()`` or ``(n,)`` [rad]. Canuto et al. (2018), Sec 2.5.
     """
     if model == "era":
         return earth_rotation_angle(jd_ut1)
@@ -259,7 +259,7 @@ def eci_to_ecef(r_N, theta):
 
     Returns
     -------
-    r_E : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Ch 2.8.
+    r_E : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 2.5.
     """
     return ca.mtimes(elementary_dcm(theta, 3), r_N)
 
@@ -277,7 +277,7 @@ def ecef_to_eci(r_E, theta):
 
     Returns
     -------
-    r_N : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Ch 2.8.
+    r_N : shape ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 2.5.
     """
     return ca.mtimes(elementary_dcm(theta, 3).T, r_E)
 
@@ -297,7 +297,7 @@ def eci_to_ecef_state(r_BN_N, v_BN_N, theta, omega: float = OMEGA_EARTH):
 
     Returns
     -------
-    r_BE_E, v_BE_E : shape ``(3,)`` or ``(n, 3)`` each [m], [m/s]. Vallado (2013), Sec. 3.7; Ch 2.8.
+    r_BE_E, v_BE_E : shape ``(3,)`` or ``(n, 3)`` each [m], [m/s]. Vallado (2013), Sec. 3.7; Sec 2.5.
     """
     D = elementary_dcm(theta, 3)
     w = ca.vertcat(0, 0, omega)
@@ -319,7 +319,7 @@ def ecef_to_eci_state(r_BE_E, v_BE_E, theta, omega: float = OMEGA_EARTH):
 
     Returns
     -------
-    r_BN_N, v_BN_N : shape ``(3,)`` or ``(n, 3)`` each. Vallado (2013), Sec. 3.7; Ch 2.8.
+    r_BN_N, v_BN_N : shape ``(3,)`` or ``(n, 3)`` each. Vallado (2013), Sec. 3.7; Sec 2.5.
     """
     Dt = elementary_dcm(theta, 3).T
     w = ca.vertcat(0, 0, omega)

@@ -1,4 +1,4 @@
-"""Gravity: forces and the gravity-gradient torque (Canuto et al. 2018, Ch 4.2).
+"""Gravity: forces and the gravity-gradient torque (Canuto et al. 2018, Sec 4.2).
 
 Frame N is the GCRF (:mod:`~emcraft.symbolic.frames`); the zonal harmonics are taken about its z axis, i.e.
 the precession-nutation of the Earth's figure axis is neglected (0.15 deg in 2026, the usual
@@ -7,14 +7,14 @@ axis). The zonal potential is
 
 ``U(r) = mu / r [1 - sum_{n=2}^{N} J_n (R / r)^n P_n(sin phi)]``, ``sin phi = z / r``
 
-(Vallado 2013, eq. 8-19; Canuto et al. 2018, Ch 4.2), and the acceleration is its gradient, written in
+(Vallado 2013, eq. 8-19; Canuto et al. 2018, Sec 4.2), and the acceleration is its gradient, written in
 closed form with the Legendre recursions ``n P_n = (2n - 1) s P_{n-1} - (n - 1) P_{n-2}`` and
 ``P_n' = P_{n-2}' + (2n - 1) P_{n-1}`` (no division by ``cos phi``: regular at the poles):
 
 ``a = -mu r_hat / r^2 + mu / r^2 sum_n J_n (R/r)^n [((n + 1) P_n + s P_n') r_hat - P_n' z_hat]``.
 
 The gravity-gradient torque on a rigid body at position ``r`` from the Earth's centre is
-``tau_B = 3 mu / |r|^5 (r_B x J_B r_B)`` (Ch 4.2; Wie 2008, eq. 6.52), with ``r_B`` the position in body
+``tau_B = 3 mu / |r|^5 (r_B x J_B r_B)`` (Sec 4.2; Wie 2008, eq. 6.52), with ``r_B`` the position in body
 components. For a circular orbit with the orbital rate ``n = sqrt(mu / R^3)`` this is
 ``3 n^2 (o3_B x J_B o3_B)`` with ``o3_B`` the unit vector from the Earth's centre (zenith) in body axes.
 """
@@ -77,7 +77,7 @@ def zonal_acceleration(r_BN_N, degree: int | None = None, mu: float = MU_EARTH, 
     Notes
     -----
     Gradient of the zonal part of the potential (module docstring); Vallado (2013) eq. 8-19 and 8-30 (J2),
-    Canuto et al. (2018) Ch 4.2. Valid for ``|r| > 0`` (the series itself converges for ``|r| > R``).
+    Canuto et al. (2018) Sec 4.2. Valid for ``|r| > 0`` (the series itself converges for ``|r| > R``).
     """
     Js = _zonal_terms(J, degree)
     r2 = ca.dot(r_BN_N, r_BN_N)
@@ -124,7 +124,7 @@ def gravity_acceleration(r_BN_N, degree: int | None = None, mu: float = MU_EARTH
 
     Notes
     -----
-    ``-mu r / |r|^3 + zonal_acceleration``. Canuto et al. (2018) Ch 3.2 and 4.2; Vallado (2013) Ch 8.
+    ``-mu r / |r|^3 + zonal_acceleration``. Canuto et al. (2018) Sec 3.2 and 4.2; Vallado (2013) Ch 8.
     """
     r2 = ca.dot(r_BN_N, r_BN_N)
     a = -mu / (r2 * ca.sqrt(r2)) * r_BN_N
@@ -178,7 +178,7 @@ def gravity_gradient_torque(r_BE_B, J_B, mu: float = MU_EARTH):
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.2 (gravity-gradient torque); Wie, *Space Vehicle Dynamics and Control*
+    Canuto et al. (2018), Sec 4.2 (gravity-gradient torque); Wie, *Space Vehicle Dynamics and Control*
     (2008), Sec. 6.5.
     """
     r2 = ca.dot(r_BE_B, r_BE_B)
@@ -217,7 +217,7 @@ def gravity_gradient_torque_attitude(q_BN, r_BN_N, J_B, mu: float = MU_EARTH):
     Notes
     -----
     ``tau_B = 3 mu / |r|^5 (r_B x J_B r_B)`` with ``r_B = dcm_from_quat(q_BN) r_BN_N``
-    (:func:`gravity_gradient_torque`); Canuto et al. (2018) Ch 4.2.
+    (:func:`gravity_gradient_torque`); Canuto et al. (2018) Sec 4.2.
     """
     if not any(is_casadi(v) for v in (q_BN, r_BN_N, J_B)):
         check_unit_quaternion("q_BN", q_BN)

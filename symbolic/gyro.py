@@ -1,4 +1,4 @@
-"""Spinning-mass gyros and the rate-integrating gyro closed in an EMC loop (Canuto et al. 2018, Ch 8.3).
+"""Spinning-mass gyros and the rate-integrating gyro closed in an EMC loop (Canuto et al. 2018, Sec 8.5).
 
 **Single-degree-of-freedom spinning-mass gyro.** A rotor of angular momentum ``H`` spins about the spin
 axis ``S`` of a gimbal (float) free to rotate by ``theta`` about the output axis ``O``; ``I`` is the
@@ -68,7 +68,7 @@ def spinning_mass_gyro(name: str = "rig", defaults: dict | None = None) -> Model
         States ``theta_g`` [rad], ``dtheta_g`` [rad/s]; input ``tau_t`` [N m] (torquer); disturbances
         ``omega_I``, ``omega_S`` [rad/s] (base rates about the input and spin axes), ``domega_O``
         [rad/s^2] (base angular acceleration about the output axis), ``v_pick`` [rad] (pickoff noise);
-        output ``theta_meas = theta_g + v_pick`` [rad]. Canuto et al. (2018) Ch 8.3.
+        output ``theta_meas = theta_g + v_pick`` [rad]. Canuto et al. (2018) Sec 8.5.
     """
     vals = dict(RIG_DEFAULTS)
     if defaults:
@@ -113,7 +113,7 @@ def rig_gimbal_model(c_over_J: float | None = None, name: str = "gimbal") -> Mod
     ``emcraft.design.emc.embedded_model(rig_gimbal_model(), T, disturbances=[integrator_chain("d", 1, T)],
     into={"d_in": "d"}, noise=["theta_g", "dtheta_g", "d_0"])`` is :class:`RigEmbeddedModel` with its
     dynamic-feedback state as the estimator's ``An = [[1]]``, ``N = (0, 0, 1)``.
-    Canuto et al. (2018) Ch 8.3, 14.2.
+    Canuto et al. (2018) Sec 8.5, 14.2.
     """
     a1 = RIG_DEFAULTS["c_gimbal"] / RIG_DEFAULTS["J_gimbal"] if c_over_J is None else float(c_over_J)
     if not np.isfinite(a1) or a1 < 0:
@@ -176,7 +176,7 @@ def rig_controller(em: RigEmbeddedModel, L, K, name: str = "rig_emc") -> Control
         ``u = tau_t = J_g (-K xc_hat - d_hat)`` [N m], applied within the same period
         (``delay_steps = 0``: the command uses the one-step prediction ``z(i)``, computed before
         ``theta_meas(i)`` arrives); diagnostics ``omega_hat`` [rad/s] (``J_g d_hat / H``), ``e_m`` [rad],
-        ``dangle_hat`` [rad] (angle increment ``omega_hat T``). Canuto et al. (2018) Ch 8.3, 14.
+        ``dangle_hat`` [rad] (angle increment ``omega_hat T``). Canuto et al. (2018) Sec 8.5, Ch 14.
     """
     L, K = em.check_gains(L, K)
     t = ca.SX.sym("t")

@@ -1,4 +1,4 @@
-"""Planetary magnetic field: IGRF-14 spherical harmonics, the tilted dipole, magnetic torque (Ch 4.6).
+"""Planetary magnetic field: IGRF-14 spherical harmonics, the tilted dipole, magnetic torque (Sec 4.6).
 
 The field is ``B = -grad V`` with the scalar potential (Schmidt semi-normalised Gauss coefficients
 ``g_n^m, h_n^m`` in nT, reference radius ``a = 6371.2 km``)
@@ -19,7 +19,7 @@ Valid 1900.0-2030.0: other dates raise :class:`~emcraft.symbolic.errors.InputErr
 generation is needed, not an extrapolation). :func:`decimal_year` converts a Julian date.
 
 Reference values: ppigrf (an independent implementation, at test time) and the NOAA NCEI calculator.
-Canuto et al. (2018), Ch 4.6 (magnetic field and torque).
+Canuto et al. (2018), Sec 4.6 (magnetic field and torque).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from .arrays import check_finite, dual
 from .errors import InputError
 from .frames import ecef_to_eci, eci_to_ecef
 from .harmonics import solid_harmonic_gradient
-from .wheels import magnetic_torque  # the torque m x B lives with the magnetic torquers (Ch 9.7)
+from .wheels import magnetic_torque  # the torque m x B lives with the magnetic torquers (Sec 9.7)
 
 IGRF_REFERENCE_RADIUS = 6371200.0
 """IGRF reference radius ``a`` [m]."""
@@ -189,7 +189,7 @@ def igrf_field(r_BE_E, year: float = 2020.0, nmax: int = IGRF_NMAX):
     Notes
     -----
     Montenbruck & Gill (2000), Sec. 3.2.5 recursion; IGRF-14 coefficients; Canuto et al.
-    (2018), Ch 4.6. Rotate to inertial components with the Earth rotation angle of the epoch.
+    (2018), Sec 4.6. Rotate to inertial components with the Earth rotation angle of the epoch.
     """
     _check_nmax(nmax)
     igrf_coefficients(year)  # validates the year
@@ -219,7 +219,7 @@ def igrf_field_inertial(r_BN_N, theta, year: float = 2020.0, nmax: int = IGRF_NM
     Returns
     -------
     B_N : shape ``(3,)`` or ``(n, 3)`` [T]: ``dcm_EN^T igrf_field(dcm_EN r_N)``.
-    Canuto et al. (2018), Ch 4.6 and 2.8 (frames).
+    Canuto et al. (2018), Sec 4.6 and 2.5 (frames).
     """
     _check_nmax(nmax)
     igrf_coefficients(year)
@@ -250,7 +250,7 @@ def dipole_field(r_BE_E, m_E):
     Returns
     -------
     B_E : shape ``(3,)`` or ``(n, 3)`` [T]. Equals :func:`igrf_field` with ``nmax=1``.
-    Canuto et al. (2018), Ch 4.6; Wertz (1978), Sec. 5.1.
+    Canuto et al. (2018), Sec 4.6; Wertz (1978), Sec. 5.1.
     """
     r = ca.sqrt(ca.dot(r_BE_E, r_BE_E))
     rhat = r_BE_E / r

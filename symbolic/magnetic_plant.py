@@ -7,7 +7,7 @@ ascending node (from :func:`emcraft.symbolic.orbits.rv_from_elements`); the Eart
 :func:`emcraft.symbolic.magnetic.igrf_field_inertial`, truncated at degree 1 (the tilted dipole, equal to
 :func:`~emcraft.symbolic.magnetic.dipole_field`) or at degree ``nmax`` (the full IGRF-14); the
 torque on the body is ``m_B x b_B`` (:func:`emcraft.symbolic.wheels.magnetic_torque`). Canuto et al.
-(2018), Ch 4.6 (magnetic field), Ch 9.7 (magnetic torquers).
+(2018), Sec 4.6 (magnetic field), Sec 9.7 (magnetic torquers).
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ measurement of intensity ``sigma_n^2 T``):
     sigma_theta^2 = sigma_n sqrt(T) sqrt(sigma_v^2 + 2 sigma_u sigma_n sqrt(T)),
     sigma_beta^2  = sigma_u sqrt(sigma_v^2 + 2 sigma_u sigma_n sqrt(T))
 
-(Markley & Crassidis 2014, Sec. 6.2.4; Canuto et al. 2018, Ch 6.5 compare the EMC state predictor with
+(Markley & Crassidis 2014, Sec. 6.2.4; Canuto et al. 2018, Sec 6.5 compare the EMC state predictor with
 this filter).
 """
 

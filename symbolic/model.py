@@ -15,7 +15,7 @@ noise can enter the output directly (``y = C x + v``); a model without such term
 
 Transformations are functions ``Model -> Model`` in this module: :func:`fix_parameters`,
 :func:`with_defaults`, :func:`rename`, :func:`discretize`, :func:`connect`, :func:`augment`.
-References: Canuto et al. (2018), Ch 13.1 (state-space models) and Ch 14.2 (embedded model).
+References: Canuto et al. (2018), Sec 13.2 (state-space models) and Sec 14.2 (embedded model).
 """
 
 from __future__ import annotations
@@ -742,7 +742,7 @@ def discretize(model: Model, T: float, method: str = "rk4", substeps: int = 1, p
 
     Notes
     -----
-    Canuto et al. (2018), Ch 13.2 (sampled-data systems). The ZOH uses the augmented exponential
+    Canuto et al. (2018), Sec 13.2 (sampled-data systems). The ZOH uses the augmented exponential
     ``expm([[A, B, G, c], [0, 0, 0, 0]] T)`` (Van Loan 1978).
     """
     if model.kind != "continuous":
@@ -915,7 +915,7 @@ def connect(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 13.1: interconnection of plant, sensors and actuators.
+    Canuto et al. (2018), Sec 13.2: interconnection of plant, sensors and actuators.
     """
     models = list(models)
     if not models:
@@ -1026,7 +1026,7 @@ def augment(plant: Model, disturbance: Model, into: Mapping[str, str], *, name: 
 
     Notes
     -----
-    Canuto et al. (2018), Ch 4.8 and 14.2 (embedded model = controllable dynamics + disturbance dynamics).
+    Canuto et al. (2018), Sec 4.8 and 14.2 (embedded model = controllable dynamics + disturbance dynamics).
     """
     return connect([plant, disturbance], into, name=name or f"{plant.name}_aug", outputs=plant.outputs)
 

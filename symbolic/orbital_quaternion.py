@@ -1,4 +1,4 @@
-"""Orbital quaternion prediction from GNSS fixes (Canuto et al. 2018, Ch 11.3).
+"""Orbital quaternion prediction from GNSS fixes (Canuto et al. 2018, Sec 11.3).
 
 The attitude ``q_ON`` of the local orbital frame O (LVLH of :mod:`emcraft.symbolic.frames`) and its rate
 ``omega_ON_O`` are the attitude reference of an Earth-pointing spacecraft. A GNSS fix ``(r, v)`` gives a
@@ -74,7 +74,7 @@ def multirate_gains(gains, T: float, fix_period: float) -> np.ndarray:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 11.3 (orbital quaternion prediction) and Ch 14.2 (multi-rate noise estimator).
+    Canuto et al. (2018), Sec 11.3 (orbital quaternion prediction) and Sec 14.2 (multi-rate noise estimator).
     """
     g = check_finite("gains", gains).reshape(-1)
     if g.size != 3:
@@ -134,7 +134,7 @@ def orbital_quaternion_predictor(
 
     Notes
     -----
-    Canuto et al. (2018), Ch 11.3 (orbital quaternion prediction) and Ch 6.4 (quaternion predictor).
+    Canuto et al. (2018), Sec 11.3 (orbital quaternion prediction) and Sec 6.4 (quaternion predictor).
     """
     g = check_finite("gains", gains).reshape(-1)
     if g.size != 3:

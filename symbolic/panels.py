@@ -1,11 +1,11 @@
-"""Flat-panel geometry of a spacecraft for aerodynamic and radiation-pressure forces (Ch 4.4-4.5).
+"""Flat-panel geometry of a spacecraft for aerodynamic and radiation-pressure forces (Sec 4.3-4.4).
 
 A spacecraft surface is approximated by ``n`` flat one-sided panels, each with an outward unit normal
 ``n_k`` (body frame B), an area ``A_k`` [m^2], a centre of pressure ``c_k`` relative to the centre of
 mass (body frame) [m], and optical coefficients for radiation pressure: specular ``rho_s``, diffuse
 ``rho_d`` reflectivity and absorptivity ``1 - rho_s - rho_d``. A thin plate (a solar wing) is two panels
 with opposite normals. Mutual shading of panels is neglected (the usual panel-method simplification,
-Canuto et al. 2018, Ch 4.4; Wertz 1978, Sec. 17.2).
+Canuto et al. 2018, Sec 4.4; Wertz 1978, Sec. 17.2).
 
 :func:`goce_like_panels` builds the GOCE-like model of the studies: an octagonal prism along x (flight
 direction), its two end faces, and two fixed rear wings/fins.
@@ -193,7 +193,7 @@ def goce_like_panels(
     Notes
     -----
     Body axes: x along track (flight direction), z towards nadir in the nominal LVLH-tracking attitude,
-    y completing the triad. Canuto et al. (2018), Ch 4.4 (panel model) and Ch 12 (GOCE-like spacecraft).
+    y completing the triad. Canuto et al. (2018), Sec 4.4 (panel model) and Ch 12 (GOCE-like spacecraft).
     """
     dims = (("length", length), ("width", width), ("wing_span", wing_span), ("wing_chord", wing_chord))
     dims += (("fin_span", fin_span), ("fin_chord", fin_chord))

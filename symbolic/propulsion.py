@@ -1,4 +1,4 @@
-"""Propulsion basics and reliability figures (Canuto et al. 2018, Ch 9.1-9.2).
+"""Propulsion basics and reliability figures (Canuto et al. 2018, Sec 9.1-9.2).
 
 - Tsiolkovsky: ``dv = Isp g0 ln(m0 / mf)``; exhaust speed ``c = Isp g0``; mass flow ``mdot = F / c``;
   propellant for a delta-V ``m_p = m0 (1 - exp(-dv / c))``; burn time ``m_p / mdot``.
@@ -66,7 +66,7 @@ def delta_v(isp, m0, mf):
     Returns
     -------
     float or numpy.ndarray or casadi
-        Delta-V [m/s]. Canuto et al. (2018), Ch 9.2.
+        Delta-V [m/s]. Canuto et al. (2018), Sec 9.2.
     """
     if any(is_casadi(a) for a in (isp, m0, mf)):
         return isp * G0 * ca.log(m0 / mf)
@@ -151,7 +151,7 @@ def delta_v_budget(items, m0: float, isp: float, margin: float = 0.0) -> DeltaVB
     Returns
     -------
     DeltaVBudget
-        Canuto et al. (2018), Ch 9.2. The total propellant equals the rocket equation for the summed
+        Canuto et al. (2018), Sec 9.2. The total propellant equals the rocket equation for the summed
         delta-V (exponentials compose); the per-item split depends on the order.
     """
     pairs = tuple(items.items()) if hasattr(items, "items") else tuple(tuple(p) for p in items)

@@ -1,4 +1,4 @@
-"""Quaternion state predictor driven by a gyro and a star tracker (Canuto et al. 2018, Ch 6.5).
+"""Quaternion state predictor driven by a gyro and a star tracker (Canuto et al. 2018, Sec 6.5).
 
 The EMC embedded model of one body axis is the gyro-driven kinematics with a disturbance ``d`` (the
 negated gyro bias and drift), noise on both states:
@@ -164,7 +164,7 @@ class TorqueQuaternionPredictor:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 6.5 (quaternion predictor, multiplicative correction) and Ch 12 (GOCE
+    Canuto et al. (2018), Sec 6.5 (quaternion predictor, multiplicative correction) and Ch 12 (GOCE
     coarse pointing without gyros); the gyroscopic term keeps the prediction right at separation rates.
     """
 

@@ -68,7 +68,7 @@ def validate_inertia(J_B, name: str = "J_B", rtol: float = 1e-9) -> np.ndarray:
 
     Notes
     -----
-    Canuto et al. (2018), Ch 7.2 (inertia matrix properties).
+    Canuto et al. (2018), Sec 7.2 (inertia matrix properties).
     """
     J = check_finite(name, J_B)
     if J.shape == (3,):
@@ -114,7 +114,7 @@ def quaternion_kinematics(q_BN, omega_BN_B):
 
     Returns
     -------
-    Shape ``(4,)`` [1/s]. Canuto et al. (2018), Ch 6.2.
+    Shape ``(4,)`` [1/s]. Canuto et al. (2018), Sec 6.4.
     """
     return 0.5 * ca.mtimes(quat_kinematics_matrix(q_BN), omega_BN_B)
 
@@ -135,7 +135,7 @@ def euler_equations(omega_BN_B, J_B, tau_B, h_w_B=None, tau_w_B=None):
 
     Returns
     -------
-    d omega_BN_B / dt : shape ``(3,)`` [rad/s^2]. Canuto et al. (2018), Ch 7.2-7.3.
+    d omega_BN_B / dt : shape ``(3,)`` [rad/s^2]. Canuto et al. (2018), Sec 7.2 and 7.7.
     """
     h = ca.mtimes(J_B, omega_BN_B)
     if h_w_B is not None:
@@ -216,7 +216,7 @@ def rigid_body_model(
     Notes
     -----
     ``dq/dt = 1/2 Xi(q) omega``; ``J domega/dt = tau_B + tau_d - omega x (J omega + A h_w) - A tau_w``;
-    ``dh_w/dt = tau_w``. Canuto et al. (2018), Sec 7.3 and 9.5 (Euler equations with momentum
+    ``dh_w/dt = tau_w``. Canuto et al. (2018), Sec 7.2 and 7.7 (Euler equations with momentum
     exchange devices).
     """
     J0 = validate_inertia(np.diag([100.0, 200.0, 300.0]) if J_B is None else J_B)
@@ -351,7 +351,7 @@ def orbital_attitude_model(
     -----
     ``omega_BN = omega_BO + dcm_BO omega_ON_O`` with ``omega_ON_O = (0, -n, 0)`` for the O axes of this
     module (o2 opposite the orbital angular momentum); ``d omega_BO/dt = d omega_BN/dt + omega_BO x
-    (dcm_BO omega_ON_O)``. Canuto et al. (2018), Ch 7.4 (gravity-gradient attitude stability).
+    (dcm_BO omega_ON_O)``. Canuto et al. (2018), Sec 7.5 (gravity-gradient attitude stability).
     """
     if not np.isfinite(orbit_rate) or orbit_rate <= 0:
         raise ModelError(f"orbit_rate: expected n > 0 [rad/s], got {orbit_rate}")
@@ -386,7 +386,7 @@ def orbital_attitude_model(
 
 def gravity_gradient_coefficients(J_B) -> tuple[float, float, float]:
     """``(kR, kP, kY) = ((J2 - J3)/J1, (J1 - J3)/J2, (J2 - J1)/J3)`` of the principal moments on the
-    roll (1, along-track), pitch (2, orbit normal) and yaw (3, nadir) axes. Canuto et al. (2018), Ch 7.4.
+    roll (1, along-track), pitch (2, orbit normal) and yaw (3, nadir) axes. Canuto et al. (2018), Sec 7.5.
 
     Parameters
     ----------
@@ -407,7 +407,7 @@ def gravity_gradient_stability(kR: float, kP: float, kY: float) -> dict[str, boo
     dict
         ``{"pitch": bool, "roll_yaw": bool, "lagrange": bool, "debra_delp": bool}``: Lagrange region
         ``kR > 0, kY > 0, kP > 0`` (I_pitch > I_roll > I_yaw); DeBra-Delp region: linearly stable with
-        ``kR < 0, kY < 0``. Canuto et al. (2018), Ch 7.4; DeBra & Delp (1961).
+        ``kR < 0, kY < 0``. Canuto et al. (2018), Sec 7.5; DeBra & Delp (1961).
     """
     b = 1 + 3 * kR + kR * kY
     roll_yaw = bool(kR * kY > 0 and b > 0 and b * b > 16 * kR * kY)
@@ -446,7 +446,7 @@ def angular_momentum_N(q_BN, omega_BN_B, J_B, h_w_B=None) -> np.ndarray:
 
     Returns
     -------
-    shape ``(n, 3)``. Canuto et al. (2018), Ch 7.2.
+    shape ``(n, 3)``. Canuto et al. (2018), Sec 7.2.
     """
     q = np.atleast_2d(q_BN)
     w = np.atleast_2d(omega_BN_B)
@@ -458,7 +458,7 @@ def angular_momentum_N(q_BN, omega_BN_B, J_B, h_w_B=None) -> np.ndarray:
 
 
 def kinetic_energy(omega_BN_B, J_B) -> np.ndarray:
-    """Rotational kinetic energy ``1/2 w^T J w`` [J], batch ``(n, 3)`` -> ``(n,)``. Ch 7.2."""
+    """Rotational kinetic energy ``1/2 w^T J w`` [J], batch ``(n, 3)`` -> ``(n,)``. Sec 7.2."""
     w = np.atleast_2d(omega_BN_B)
     return 0.5 * np.einsum("ni,ij,nj->n", w, np.asarray(J_B), w)
 

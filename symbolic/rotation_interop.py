@@ -18,7 +18,7 @@ def to_scipy(q_BN) -> Rotation:
     """SciPy ``Rotation`` of the attitude ``q_BN`` (shape ``(4,)`` or ``(n, 4)``, scalar first).
 
     ``to_scipy(q_BN).as_matrix() == dcm_from_quat(q_BN).T``: the same four numbers, read by SciPy as an
-    active rotation. Reference: SciPy docs, ``Rotation.from_quat``; Canuto et al. (2018), Ch 2.6.
+    active rotation. Reference: SciPy docs, ``Rotation.from_quat``; Canuto et al. (2018), Sec 2.6.
     """
     b, batched = as_batch("q_BN", q_BN, (4,))
     r = Rotation.from_quat(b, scalar_first=True)

@@ -1,4 +1,4 @@
-"""Measurement error models of inertial sensors and their exact discretisation (Canuto et al. 2018, Ch 8.2).
+"""Measurement error models of inertial sensors and their exact discretisation (Canuto et al. 2018, Sec 8.2).
 
 The error of a rate sensor (gyro, rad/s) or of an accelerometer (m/s^2) along one axis is modelled, in
 continuous time, as
@@ -33,7 +33,7 @@ average over ``T`` has variance ``q / T``; its one-sided PSD (the convention of
 - accelerometer one-sided amplitude spectral density ``a`` [m/s^2/sqrt(Hz)]: ``q = a^2 / 2``
   [m^2/s^3]; velocity random walk VRW [m/s/sqrt(h)]: ``q = (VRW/60)^2``.
 
-References: Canuto et al. (2018) Ch 8.2 (error models, discretisation, integrated measurements);
+References: Canuto et al. (2018) Sec 8.2 (error models, discretisation, integrated measurements);
 IEEE Std 952-1997 (Allan variance of gyros, Annex C); Farrenkopf, J. Guidance Control 1(4) 1978
 (gyro random-walk model); Van Loan, IEEE TAC 23(3) 1978 (integrals of matrix exponentials).
 """
@@ -92,7 +92,7 @@ def arw_to_intensity(arw_deg_rth) -> float:
     -------
     float
         ``q_v = (N pi / 180 / 60)^2``: the angle error grows with variance ``q_v t``; the one-sided rate
-        PSD is ``2 q_v``. Canuto et al. (2018) Ch 8.2; IEEE Std 952-1997 Annex C.
+        PSD is ``2 q_v``. Canuto et al. (2018) Sec 8.2; IEEE Std 952-1997 Annex C.
     """
     n = _nonneg("arw_deg_rth", arw_deg_rth, "deg/sqrt(h)")
     return (n * DEG / 60.0) ** 2
@@ -242,7 +242,7 @@ def random_walk_increment_cov(q_v, q_u, T) -> np.ndarray:
 
     Returns
     -------
-    numpy.ndarray, shape (2, 2). Farrenkopf (1978); Canuto et al. (2018) Ch 8.2.
+    numpy.ndarray, shape (2, 2). Farrenkopf (1978); Canuto et al. (2018) Sec 8.2.
     """
     qv = _nonneg("q_v", q_v, "rad^2/s")
     qu = _nonneg("q_u", q_u, "rad^2/s^3")
@@ -254,7 +254,7 @@ def integrated_random_walk_cov(q, T) -> np.ndarray:
     """Closed-form covariance of the integrated random walk ``d(d, s)/dt = (s, w)`` over ``T``.
 
     Returns ``q [[T^3/3, T^2/2], [T^2/2, T]]`` for the state ``(d, s)`` (drift and drift rate),
-    ``E w w = q delta``. Canuto et al. (2018) Ch 4.8 / 8.2.
+    ``E w w = q delta``. Canuto et al. (2018) Sec 4.8 / 8.2.
     """
     q = _nonneg("q", q, "unit^2/s^3")
     T = _positive("T", T, "s")
@@ -415,7 +415,7 @@ class ErrorModel:
 
         Returns
         -------
-        ErrorModel in SI (rad/s). Canuto et al. (2018) Ch 8.2; IEEE Std 952.
+        ErrorModel in SI (rad/s). Canuto et al. (2018) Sec 8.2; IEEE Std 952.
         """
         sigma, _ = bias_instability_to_gm(
             deg_per_hour(_nonneg("bias_instability_deg_h", bias_instability_deg_h, "deg/h")), tau_bias_s
@@ -464,7 +464,7 @@ class ErrorModel:
 
         Returns
         -------
-        ErrorModel in SI (m/s^2). Canuto et al. (2018) Ch 8.3 (electrostatic accelerometers).
+        ErrorModel in SI (m/s^2). Canuto et al. (2018) Sec 8.4 (electrostatic accelerometers).
         """
         return cls(
             q_white=asd_to_intensity(asd_m_s2_rhz),
@@ -530,7 +530,7 @@ class ErrorModel:
         -------
         DiscreteError
             ``P0`` is the steady covariance of the Gauss-Markov state and zero for the walks (they start
-            at zero: their variance grows without bound). Canuto et al. (2018) Ch 8.2.
+            at zero: their variance grows without bound). Canuto et al. (2018) Sec 8.2.
         """
         T = _positive("T", T, "s")
         A, G, Qc, C, names = self.continuous()
@@ -575,7 +575,7 @@ class ErrorModel:
         numpy.ndarray, shape (n, 3)
             Measurements after scale factor/misalignment, bias and drift, white noise, saturation and
             quantisation (with the residual carried from one sample to the next, so quantisation error
-            does not accumulate in the integrated angle). Canuto et al. (2018) Ch 8.2.
+            does not accumulate in the integrated angle). Canuto et al. (2018) Sec 8.2.
         """
         y = check_finite("y_true", y_true)
         if y.ndim != 2 or y.shape[1] != 3:
@@ -695,7 +695,7 @@ def goce_gyro_errors(tau_bias_s: float = 300.0) -> ErrorModel:
 
     Returns
     -------
-    ErrorModel (rad/s). Canuto et al. (2018) Ch 8.2 (proposal values, not a data sheet).
+    ErrorModel (rad/s). Canuto et al. (2018) Sec 8.2 (proposal values, not a data sheet).
     """
     return ErrorModel.from_datasheet(arw_deg_rth=0.003, bias_instability_deg_h=0.01, tau_bias_s=tau_bias_s)
 

@@ -1,4 +1,4 @@
-"""Attitude and orbit sensors as CasADi output maps with noise inputs (Canuto et al. 2018, Ch 8.4-8.8).
+"""Attitude and orbit sensors as CasADi output maps with noise inputs (Canuto et al. 2018, Sec 8.6-8.10).
 
 Every sensor is a discrete :class:`~emcraft.symbolic.model.Model` whose inputs ``u`` are the true
 quantities (attitude, vectors, position), whose disturbances ``w`` are **standard normal** draws (the
@@ -137,7 +137,7 @@ class StarTracker:
         Parameters (defaults from this object): ``sigma_cross``, ``sigma_boresight`` [rad], mounting
         ``q_SB_0..3``, bias ``bias_S_x..z`` [rad]. ``q_SN = quat_compose(q_SB, q_BN)``,
         ``q_SN_meas = quat_compose(quat_from_rotvec(theta_S), q_SN)``; ``q_BN_meas = quat_compose(conj(q_SB), q_SN_meas)``.
-        Canuto et al. (2018) Ch 8.8.
+        Canuto et al. (2018) Sec 8.9.
         """
         if frame not in ("B", "S"):
             raise InputError(f"frame: expected 'B' (q_BN_meas) or 'S' (q_SN_meas), got {frame!r}")
@@ -197,7 +197,7 @@ def mounting_from_boresight(boresight_B, reference_B=(1.0, 0.0, 0.0)) -> np.ndar
 
     Returns
     -------
-    q_SB : numpy.ndarray, (4,). Canuto et al. (2018) Ch 2.4 (frames), Ch 8.8.
+    q_SB : numpy.ndarray, (4,). Canuto et al. (2018) Sec 2.5 (frames), Sec 8.9.
     """
     z = check_finite("boresight_B", boresight_B).reshape(-1)
     r = check_finite("reference_B", reference_B).reshape(-1)
@@ -257,7 +257,7 @@ def fuse_star_trackers(q_BN_meas, heads, iterations: int = 2) -> tuple[np.ndarra
     -------
     q_BN_fused : numpy.ndarray, (4,) or (n, 4)
     P_B : numpy.ndarray, (3, 3)
-        Covariance of the fused error rotation in B [rad^2]. Canuto et al. (2018) Ch 8.8; with two heads
+        Covariance of the fused error rotation in B [rad^2]. Canuto et al. (2018) Sec 8.9; with two heads
         at a large angle the poor about-boresight axis of each is covered by the other's cross axes.
     """
     Q = check_finite("q_BN_meas", q_BN_meas)
@@ -324,7 +324,7 @@ class Magnetometer:
     def model(self, name: str = "magnetometer") -> Model:
         """Stateless Model: ``u = (q_BN (4), b_N (3) [T])``, ``w`` 3 standard normals, ``y = b_meas_B`` [T].
 
-        Parameters ``sigma_mag``, ``bias_mag_x..z``. Canuto et al. (2018) Ch 8.7.
+        Parameters ``sigma_mag``, ``bias_mag_x..z``. Canuto et al. (2018) Sec 8.10.
         """
         u = symbols("q_BN_0 q_BN_1 q_BN_2 q_BN_3 b_N_x b_N_y b_N_z")
         w = symbols("xi_mag_x xi_mag_y xi_mag_z")
@@ -411,7 +411,7 @@ class SunSensor:
     def coarse_model(self, name: str = "coarse_sun_sensor") -> Model:
         """Stateless Model: ``u = s_B`` (unit Sun direction in B), ``y_k = max(0, n_k . s_B) + sigma xi_k``.
 
-        Canuto et al. (2018) Ch 8.5 (cosine-law detectors).
+        Canuto et al. (2018) Sec 8.7 (cosine-law detectors).
         """
         s = symbols("s_B_x s_B_y s_B_z")
         k = self.normals_B.shape[0]
@@ -456,7 +456,7 @@ class SunSensor:
         """Stateless Model: ``u = s_B``; ``y = (alpha, beta, valid)`` with ``alpha = atan2(s_x, s_z)``,
         ``beta = atan2(s_y, s_z)`` in the sensor frame F plus noise, ``valid = 1`` inside the FOV cone.
 
-        Canuto et al. (2018) Ch 8.5 (digital two-axis Sun sensor).
+        Canuto et al. (2018) Sec 8.7 (digital two-axis Sun sensor).
         """
         s = symbols("s_B_x s_B_y s_B_z")
         w = symbols("xi_fss_a xi_fss_b")
@@ -518,7 +518,7 @@ class HorizonSensor:
         object.__setattr__(self, "bias", b)
 
     def model(self, name: str = "horizon_sensor") -> Model:
-        """Stateless Model: ``u = (q_BN (4), r_N (3) [m])``, ``w`` 2 normals, ``y = (roll, pitch)`` [rad]. Ch 8.6."""
+        """Stateless Model: ``u = (q_BN (4), r_N (3) [m])``, ``w`` 2 normals, ``y = (roll, pitch)`` [rad]. Sec 8.8."""
         u = symbols("q_BN_0 q_BN_1 q_BN_2 q_BN_3 r_N_x r_N_y r_N_z")
         w = symbols("xi_hor_r xi_hor_p")
         p = symbols("sigma_hor bias_hor_r bias_hor_p")
@@ -574,7 +574,7 @@ class GnssReceiver:
             raise InputError(f"tau_gm and T: expected values > 0 [s], got {self.tau_gm} and {self.T}")
 
     def model(self, name: str = "gnss") -> Model:
-        """Discrete Model: states ``e_r_x..z`` [m]; ``u = (r_N, v_N)``; ``w`` 9 normals; ``y = (r_meas_N, v_meas_N)``. Ch 8.4."""
+        """Discrete Model: states ``e_r_x..z`` [m]; ``u = (r_N, v_N)``; ``w`` 9 normals; ``y = (r_meas_N, v_meas_N)``. Sec 8.6."""
         x = symbols("e_r_x e_r_y e_r_z")
         u = symbols("r_N_x r_N_y r_N_z v_N_x v_N_y v_N_z")
         w = symbols([f"xi_gnss_{k}" for k in range(9)])

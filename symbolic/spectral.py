@@ -5,7 +5,7 @@ for ``f >= 0``, so that the variance is ``int_0^{f_N} S(f) df`` with Nyquist fre
 amplitude spectral density ``sqrt(S)`` in ``unit/sqrt(Hz)``. A discrete white noise of standard deviation
 ``sigma`` sampled at ``T`` has the flat one-sided density ``S = 2 sigma^2 T``.
 
-Reference: Canuto et al. (2018), Ch 13.6 (random processes); Welch (1967).
+Reference: Canuto et al. (2018), Sec 13.7 (random processes); Welch (1967).
 """
 
 from __future__ import annotations

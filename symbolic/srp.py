@@ -1,4 +1,4 @@
-"""Solar radiation pressure force and torque on a flat-panel spacecraft (Ch 4.5).
+"""Solar radiation pressure force and torque on a flat-panel spacecraft (Sec 4.3).
 
 A panel ``k`` lit by the Sun (``cos theta_k = n_k . s > 0``, ``s`` the unit vector from the spacecraft to
 the Sun) with specular reflectivity ``rho_s``, diffuse reflectivity ``rho_d`` and absorptivity
@@ -8,7 +8,7 @@ the Sun) with specular reflectivity ``rho_s``, diffuse reflectivity ``rho_d`` an
 
 at its centre of pressure (Montenbruck & Gill 2000, Sec. 3.4.1, eq. 3.73; Wertz 1978, Sec. 17.2), with
 ``P = nu Phi / c (AU / d)^2`` the radiation pressure at distance ``d`` from the Sun and ``nu`` the shadow
-function of :mod:`emcraft.symbolic.sun`. Canuto et al. (2018), Ch 4.5.
+function of :mod:`emcraft.symbolic.sun`. Canuto et al. (2018), Sec 4.3.
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def srp_force_torque(s_B, pressure, panels: PanelModel):
 
     Notes
     -----
-    Montenbruck & Gill (2000), eq. 3.73; Canuto et al. (2018), Ch 4.5.
+    Montenbruck & Gill (2000), eq. 3.73; Canuto et al. (2018), Sec 4.3.
     """
     _check_panels(panels, 1.0)
     return srp_panels_dual(s_B, pressure, panels)

@@ -1,4 +1,4 @@
-"""Time scales and Earth rotation angles (Canuto et al. 2018, Ch 2.8; Vallado 2013, Ch 3).
+"""Time scales and Earth rotation angles (Canuto et al. 2018, Sec 2.5; Vallado 2013, Ch 3).
 
 Epochs are **Julian dates** (days) in a named scale: ``jd_utc``, ``jd_tai``, ``jd_tt``, ``jd_ut1``
 (docs/DESIGN.md: "epochs as TT/UTC Julian dates"). A single ``float64`` Julian date resolves about 40 us
@@ -101,7 +101,7 @@ def julian_date(year, month, day, hour=0, minute=0, second=0.0):
     Notes
     -----
     Meeus, *Astronomical Algorithms* (2nd ed., 1998), Ch 7; Vallado (2013), Algorithm 14;
-    Canuto et al. (2018), Ch 2.8.
+    Canuto et al. (2018), Sec 2.5.
     """
     y, m, d = (np.asarray(check_finite(n, v)) for n, v in (("year", year), ("month", month), ("day", day)))
     h, mi, s = (np.asarray(check_finite(n, v)) for n, v in (("hour", hour), ("minute", minute), ("second", second)))
@@ -143,7 +143,7 @@ def calendar_from_jd(jd):
 
     Notes
     -----
-    Meeus (1998), Ch 7, "Calculation of the calendar date from the JD"; Canuto et al. (2018), Ch 2.8.
+    Meeus (1998), Ch 7, "Calculation of the calendar date from the JD"; Canuto et al. (2018), Sec 2.5.
     """
     j = np.asarray(check_finite("jd", jd), float)
     if np.any(j < 2299160.5):
@@ -171,13 +171,13 @@ def calendar_from_jd(jd):
 
 @dual((), out=())
 def mjd_from_jd(jd):
-    """Modified Julian date ``MJD = JD - 2400000.5`` [day]; shape ``()`` or ``(n,)``. Canuto et al. (2018), Ch 2.8."""
+    """Modified Julian date ``MJD = JD - 2400000.5`` [day]; shape ``()`` or ``(n,)``. Canuto et al. (2018), Sec 2.5."""
     return jd - MJD_OFFSET
 
 
 @dual((), out=())
 def jd_from_mjd(mjd):
-    """Julian date ``JD = MJD + 2400000.5`` [day]; shape ``()`` or ``(n,)``. Canuto et al. (2018), Ch 2.8."""
+    """Julian date ``JD = MJD + 2400000.5`` [day]; shape ``()`` or ``(n,)``. Canuto et al. (2018), Sec 2.5."""
     return mjd + MJD_OFFSET
 
 
@@ -230,7 +230,7 @@ def tai_minus_utc(jd_utc):
     -----
     Branch-free in CasADi (a sum of steps), so it can sit inside a model. Epochs after
     :data:`LEAP_SECONDS_CHECKED` use the last tabulated offset (a future leap second is unknown).
-    Canuto et al. (2018), Ch 2.8; IERS Bulletin C.
+    Canuto et al. (2018), Sec 2.5; IERS Bulletin C.
     """
     _check_utc_range("jd_utc", jd_utc)
     return _tai_minus_utc(jd_utc)
@@ -246,7 +246,7 @@ def utc_to_tai(jd_utc):
 
     Returns
     -------
-    jd_tai : shape ``()`` or ``(n,)`` [day]. Canuto et al. (2018), Ch 2.8; IERS Bulletin C.
+    jd_tai : shape ``()`` or ``(n,)`` [day]. Canuto et al. (2018), Sec 2.5; IERS Bulletin C.
     """
     return jd_utc + tai_minus_utc(jd_utc) / SECONDS_PER_DAY
 
@@ -268,7 +268,7 @@ def tai_to_utc(jd_tai):
     Returns
     -------
     jd_utc : shape ``()`` or ``(n,)`` [day]. TAI instants inside a leap second map to the following
-        00:00:00 UTC. Canuto et al. (2018), Ch 2.8; IERS Bulletin C.
+        00:00:00 UTC. Canuto et al. (2018), Sec 2.5; IERS Bulletin C.
     """
     if not is_casadi(jd_tai):
         b, _ = as_batch("jd_tai", jd_tai, ())
@@ -282,13 +282,13 @@ def tai_to_utc(jd_tai):
 
 @dual((), out=())
 def tai_to_tt(jd_tai):
-    """TT Julian date ``jd_tai + 32.184 s``; shape ``()`` or ``(n,)`` [day]. IAU 1991 Resolution A4; Ch 2.8."""
+    """TT Julian date ``jd_tai + 32.184 s``; shape ``()`` or ``(n,)`` [day]. IAU 1991 Resolution A4; Sec 2.5."""
     return jd_tai + TT_MINUS_TAI / SECONDS_PER_DAY
 
 
 @dual((), out=())
 def tt_to_tai(jd_tt):
-    """TAI Julian date ``jd_tt - 32.184 s``; shape ``()`` or ``(n,)`` [day]. IAU 1991 Resolution A4; Ch 2.8."""
+    """TAI Julian date ``jd_tt - 32.184 s``; shape ``()`` or ``(n,)`` [day]. IAU 1991 Resolution A4; Sec 2.5."""
     return jd_tt - TT_MINUS_TAI / SECONDS_PER_DAY
 
 
@@ -302,7 +302,7 @@ def utc_to_tt(jd_utc):
 
     Returns
     -------
-    jd_tt : shape ``()`` or ``(n,)`` [day]. Canuto et al. (2018), Ch 2.8.
+    jd_tt : shape ``()`` or ``(n,)`` [day]. Canuto et al. (2018), Sec 2.5.
     """
     return tai_to_tt(utc_to_tai(jd_utc))
 
@@ -317,7 +317,7 @@ def tt_to_utc(jd_tt):
 
     Returns
     -------
-    jd_utc : shape ``()`` or ``(n,)`` [day]. Canuto et al. (2018), Ch 2.8.
+    jd_utc : shape ``()`` or ``(n,)`` [day]. Canuto et al. (2018), Sec 2.5.
     """
     return tai_to_utc(tt_to_tai(jd_tt))
 
@@ -336,7 +336,7 @@ def ut1_from_utc(jd_utc, dut1: float = 0.0):
 
     Returns
     -------
-    jd_ut1 : shape ``()`` or ``(n,)`` [day]. Vallado (2013), Sec. 3.5; Canuto et al. (2018), Ch 2.8.
+    jd_ut1 : shape ``()`` or ``(n,)`` [day]. Vallado (2013), Sec. 3.5; Canuto et al. (2018), Sec 2.5.
     """
     return jd_utc + dut1 / SECONDS_PER_DAY
 
@@ -367,7 +367,7 @@ def earth_rotation_angle(jd_ut1):
     Notes
     -----
     IERS Conventions (2010), eq. 5.15 (Capitaine et al. 2000), evaluated as SOFA ``iauEra00`` does
-    (fraction of the day first, for precision). Canuto et al. (2018), Ch 2.8.
+    (fraction of the day first, for precision). Canuto et al. (2018), Sec 2.5.
     """
     du = jd_ut1 - JD_J2000
     frac = jd_ut1 - ca.floor(jd_ut1)
@@ -392,7 +392,7 @@ def gmst_iau1982(jd_ut1):
 
     Notes
     -----
-    Aoki et al. (1982), A&A 105; Vallado (2013), eq. 3-47 and Example 3-5; Canuto et al. (2018), Ch 2.8.
+    Aoki et al. (1982), A&A 105; Vallado (2013), eq. 3-47 and Example 3-5; Canuto et al. (2018), Sec 2.5.
     """
     t = (jd_ut1 - JD_J2000) / DAYS_PER_CENTURY
     # the 876600 h T term is the whole-day rotation: use the fraction of the UT1 day instead (SOFA gmst82)
@@ -420,7 +420,7 @@ def gmst_iau2006(jd_ut1, jd_tt):
     Notes
     -----
     IERS Conventions (2010), eq. 5.32 (Capitaine, Wallace & Chapront 2003); SOFA ``iauGmst06``.
-    Canuto et al. (2018), Ch 2.8.
+    Canuto et al. (2018), Sec 2.5.
     """
     t = (jd_tt - JD_J2000) / DAYS_PER_CENTURY
     poly = 0.014506 + (4612.156534 + (1.3915817 + (-0.00000044 + (-0.000029956 - 0.0000000368 * t) * t) * t) * t) * t

@@ -1,4 +1,4 @@
-"""Momentum-exchange actuators and magnetic torquers (Canuto et al. 2018, Ch 9.5-9.7).
+"""Momentum-exchange actuators and magnetic torquers (Canuto et al. 2018, Sec 9.5-9.7).
 
 Conventions (shared with :func:`emcraft.symbolic.rigid_body.rigid_body_model`)
 ----------------------------------------------------------------------------
@@ -44,7 +44,7 @@ def pyramid_axes(n: int = 4, elevation: float = float(np.arctan(1 / np.sqrt(2)))
     -------
     numpy.ndarray
         ``(3, n)`` unit columns. The default equals the 4-wheel default of
-        :func:`emcraft.symbolic.rigid_body.rigid_body_model`. Canuto et al. (2018), Ch 9.5.
+        :func:`emcraft.symbolic.rigid_body.rigid_body_model`. Canuto et al. (2018), Sec 9.5.
     """
     if int(n) != n or n < 3:
         raise InputError(f"n: a pyramid needs >= 3 wheels, got {n}")
@@ -62,7 +62,7 @@ def four_wheel_axes() -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        ``(3, 4)``. Canuto et al. (2018), Ch 9.5.
+        ``(3, 4)``. Canuto et al. (2018), Sec 9.5.
     """
     return np.hstack([np.eye(3), np.ones((3, 1)) / np.sqrt(3)])
 
@@ -104,7 +104,7 @@ class WheelArray:
     ``|tau_w| <= tau_max`` and ``|h_w + T tau_w| <= h_max``. The body torque part is scaled as a whole
     (direction kept, like the thruster saturation strategy) with ``s`` in [0, 1] and the residual
     ``(1 - s) tau_B`` reported; the null-space part is limited with its own scale and never produces body
-    torque. Canuto et al. (2018), Ch 9.5 (distribution, null-space management).
+    torque. Canuto et al. (2018), Sec 9.5 (distribution, null-space management).
     """
 
     A_B: np.ndarray
@@ -190,7 +190,7 @@ def wheel_friction(omega, coulomb, viscous, omega_s=1.0):
 
     ``-(coulomb tanh(omega / omega_s) + viscous omega)``: Coulomb [N m] smoothed over ``omega_s`` [rad/s]
     (so the model stays differentiable and codegen-friendly) plus viscous [N m s/rad]. Opposes the spin.
-    Canuto et al. (2018), Ch 9.5 (wheel disturbances).
+    Canuto et al. (2018), Sec 9.5 (wheel disturbances).
     """
     if is_casadi(omega):
         return -(coulomb * ca.tanh(omega / omega_s) + viscous * omega)
@@ -228,7 +228,7 @@ def imbalance_disturbance(axis_B, Omega, theta, U_s, U_d, r_w_B):
         ``U_s Omega^2 e(theta)`` [N], ``e(theta) = cos theta e1 + sin theta e2`` rotating in the wheel plane
         (``e1, e2`` a fixed orthonormal pair orthogonal to the axis).
     tau_B : (3,)
-        ``U_d Omega^2 e(theta + pi/2) + r_w x F`` [N m]. Canuto et al. (2018), Ch 9.5.
+        ``U_d Omega^2 e(theta + pi/2) + r_w x F`` [N m]. Canuto et al. (2018), Sec 9.5.
     """
     a = axis_B
     # e1: the unit vector orthogonal to a built from the axis' smallest component (smooth almost everywhere)
@@ -248,8 +248,8 @@ def cmg_pyramid_momentum(delta, beta: float = float(np.deg2rad(54.73)), h0: floa
 
     ``h = h0 [(-cb s1, c1, sb s1) + (-c2, -cb s2, sb s2) + (cb s3, -c3, sb s3) + (c4, cb s4, sb s4)]`` with
     ``ci = cos delta_i``, ``si = sin delta_i``, ``cb, sb`` of ``beta`` (Wie, Space Vehicle Dynamics and
-    Control, 2008, Sec 7.3). ``delta``: ``(4,)`` gimbal angles [rad] (CasADi or numpy).
-    Canuto et al. (2018), Ch 9.6.
+    Control, 2008, Sec. 7.3). ``delta``: ``(4,)`` gimbal angles [rad] (CasADi or numpy).
+    Canuto et al. (2018), Sec 9.6.
     """
     cb, sb = np.cos(beta), np.sin(beta)
     if is_casadi(delta):
@@ -283,7 +283,7 @@ def cmg_functions(beta: float = float(np.deg2rad(54.73)), h0: float = 1.0, lam0:
         ``m = sqrt(det(A A^T)) / h0^3``; ``cmg_steering(delta, tau_B[3]) -> ddelta[4]`` the singularity-robust
         inverse ``ddelta = -A^T (A A^T + lam I)^-1 tau_B`` with ``lam = lam0 exp(-mu m^2)`` (Bedrossian,
         Paradiso, Bergmann 1990; Wie 2008), so that the body torque ``-A ddelta`` approaches ``tau_B``
-        away from singularities. Canuto et al. (2018), Ch 9.6.
+        away from singularities. Canuto et al. (2018), Sec 9.6.
     """
     d = ca.SX.sym("delta", 4)
     tau = ca.SX.sym("tau_B", 3)
@@ -302,7 +302,7 @@ def cmg_functions(beta: float = float(np.deg2rad(54.73)), h0: float = 1.0, lam0:
 @dual((3,), (3,), out=(3,))
 def magnetic_torque(m_B, b_B):
     """Magnetic torque ``m_B x b_B`` [N m] of dipole ``m_B`` [A m^2] in field ``b_B`` [T], body axes.
-    Shapes ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Ch 9.7."""
+    Shapes ``(3,)`` or ``(n, 3)``. Canuto et al. (2018), Sec 9.7."""
     return ca.cross(m_B, b_B)
 
 
@@ -335,7 +335,7 @@ def magnetorquer_command(tau_des_B, b_B, m_max):
     tau_B : (3,) or (n, 3)
         Achieved torque ``m x b = s (tau - (tau . b_hat) b_hat)`` [N m].
     s : scalar or (n,)
-        Dipole scale in ``(0, 1]``. Canuto et al. (2018), Ch 9.7.
+        Dipole scale in ``(0, 1]``. Canuto et al. (2018), Sec 9.7.
     """
     if is_casadi(tau_des_B) or is_casadi(b_B):
         return torquer_command_core(tau_des_B, b_B, m_max)
@@ -385,7 +385,7 @@ def magnetic_allocation(tau_des_B, b_B, J_diag, m_max: float, weights=(1.0, 1.0,
 
     Notes
     -----
-    Canuto et al. (2018), Ch 9.7 (magnetic torquers) and Ch 12 (GOCE attitude control with torquers);
+    Canuto et al. (2018), Sec 9.7 (magnetic torquers) and Ch 12 (GOCE attitude control with torquers);
     the weighted least-squares allocation is the distribution law of Ch 9 with an acceleration metric.
     """
     J = np.asarray(J_diag, dtype=float).reshape(-1)

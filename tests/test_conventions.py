@@ -229,6 +229,7 @@ KNOWN_GAPS = frozenset(
 SECTION = re.compile(r"^\s*(Parameters|Returns|Yields|Attributes|Other Parameters)\s*\n\s*-{3,}\s*$", re.M)
 REFERENCE = re.compile(
     r"\bCh(?:apter|\.)?\s*\d+"  # a book chapter: "Ch 2.6", "Chapter 7"
+    r"|\bSec\s*\d+\.\d+"  # a section of the book: "Sec 9.3"
     r"|\bet al\b"  # a paper: "Canuto et al. (2018)"
     r"|\((?:1[89]|20)\d\d[a-z]?\)"  # a year in a citation: "(2014)"
     r"|\b[A-Z][A-Za-z-]+(?: (?:&|and) [A-Z][A-Za-z-]+)?,? (?:1[89]|20)\d\d[a-z]?\b"  # "Vallado 2013", "Shuster & Oh 1981"
@@ -419,3 +420,51 @@ def test_every_module_of_the_package_imports(pkg):
 
 if __name__ == "__main__":
     print("\n".join(docstring_report()))
+
+
+# ---------------------------------------------------------------------------------------------------
+# citations of the book: "Canuto et al. (2018), Sec X.Y" with X.Y one of docs/BOOK_CONTENTS.md
+# ---------------------------------------------------------------------------------------------------
+
+REPO = Path(__file__).resolve().parents[1]
+BOOK_CITATION = re.compile(r"\b(Ch|Sec)\s+(\d+\.\d+(?:\s*(?:-|–|,|and|/)\s*\d+\.\d+)*)")
+"""A section of the book: ``Sec 9.3``, ``Sec 8.6-8.10``, ``Sec 4.8 and 14.2``. Other works' sections are
+written ``Sec. 3.7`` (with a dot) and are not checked; ``Ch 12`` (a whole chapter) is allowed."""
+
+
+def book_sections() -> set[str]:
+    """The section numbers listed in the repository's copy of the book's contents."""
+    return set(re.findall(r"^- (\d+\.\d+) ", (REPO / "docs" / "BOOK_CONTENTS.md").read_text(), re.M))
+
+
+def citation_problems(text: str, where: str, sections: set[str]) -> list[str]:
+    """Book citations in ``text`` that use the form ``Ch X.Y`` or name a section the book does not have."""
+    out = []
+    for i, line in enumerate(text.splitlines(), 1):
+        for m in BOOK_CITATION.finditer(line):
+            if m.group(1) == "Ch":
+                out.append(f"{where}:{i}: '{m.group(0)}': cite a section as 'Sec X.Y' (the chapter alone as 'Ch X')")
+            for num in re.findall(r"\d+\.\d+", m.group(2)):
+                if num not in sections:
+                    out.append(f"{where}:{i}: '{m.group(0)}': the book has no section {num} (docs/BOOK_CONTENTS.md)")
+    return out
+
+
+def test_citation_checker_can_fail():
+    secs = book_sections()
+    assert len(secs) > 80 and {"2.5", "8.10", "14.4"} <= secs and "2.8" not in secs
+    bad = "Canuto et al. (2018), Ch 7.2.\nframes (Sec 2.8) and Sec 14.3-14.6\nVallado (2013), Sec. 3.7; Ch 12; Sec 9.3"
+    found = citation_problems(bad, "x", secs)
+    assert len(found) == 3 and "'Ch 7.2'" in found[0] and "2.8" in found[1] and "14.6" in found[2]
+
+
+def test_book_citations_name_sections_the_book_has():
+    secs = book_sections()
+    problems = []
+    for f in sorted([*REPO.rglob("*.py"), *REPO.rglob("*.md")]):
+        rel = f.relative_to(REPO)
+        # the book's list itself, and this file (it holds the checker's counter-examples)
+        if ".git" in rel.parts or rel.as_posix() in ("docs/BOOK_CONTENTS.md", "tests/test_conventions.py"):
+            continue
+        problems += citation_problems(f.read_text(errors="ignore"), rel.as_posix(), secs)
+    assert not problems, "\n".join(problems[:40])

@@ -64,7 +64,7 @@ def goce_aero_stiffness() -> tuple[float, float]:
     with ``C_N_alpha = 2/S (2/sqrt(pi) + sqrt(pi) r/2) = 0.66`` /rad for the plates facing the rotation
     (wings in pitch, fins in yaw) and the grazing skin friction ``C_t0 = 2/(S sqrt(pi)) = 0.13`` of the
     plates turning edge-wise (fins in pitch, wings in yaw); the closed centrally symmetric prism gives
-    none. Computed once (cached). Canuto et al. (2018), Ch 4.4 and 12; Sentman (1961).
+    none. Computed once (cached). Canuto et al. (2018), Sec 4.4 and Ch 12; Sentman (1961).
 
     Returns
     -------

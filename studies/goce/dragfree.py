@@ -1,5 +1,5 @@
 """Along-track drag-free design of the GOCE-like spacecraft: scenario, orbit, embedded model, predictor and law,
-the closed loop and its inequalities (Canuto et al. 2018, Ch 11.2; Canuto, Automatica 44(7) 2008).
+the closed loop and its inequalities (Canuto et al. 2018, Sec 11.2; Canuto, Automatica 44(7) 2008).
 
 The scenario, the drag model and the measured figures are described in ``ch11-drag-free``
 (:mod:`emcraft.studies.ch11_drag_free`); ``goce`` and ``ch12-all-propulsion`` fly this design.
@@ -115,7 +115,7 @@ class DragFreeConfig:
 def orbit(cfg: DragFreeConfig) -> dict:
     """Orbital rate, speed, density and mean drag of the circular orbit.
 
-    Canuto et al. (2018), Ch 11.2; Canuto, Automatica 44(7) 2008.
+    Canuto et al. (2018), Sec 11.2; Canuto, Automatica 44(7) 2008.
     """
     a = R_EARTH + cfg.altitude_km * 1e3
     n = float(np.sqrt(MU_EARTH / a**3))
@@ -128,7 +128,7 @@ def orbit(cfg: DragFreeConfig) -> dict:
 def design(cfg: DragFreeConfig, orb: dict) -> dict:
     """Embedded model, predictor, control law and the assembled Controller.
 
-    Canuto et al. (2018), Ch 11.2; Canuto, Automatica 44(7) 2008.
+    Canuto et al. (2018), Sec 11.2; Canuto, Automatica 44(7) 2008.
     """
     T = cfg.T
     # drag model: random walk + orbital harmonic (module docstring: longer chains with the oscillator
@@ -159,7 +159,7 @@ def drag_estimate_states(ctrl) -> list[str]:
     """Names of the predictor states of ``ctrl`` (from :func:`design`) whose sum is the predicted drag
     acceleration [m/s^2]: the chain's ``dch_0_hat`` and each oscillator's ``h{k}_c_hat``.
 
-    Canuto et al. (2018), Ch 11.2.
+    Canuto et al. (2018), Sec 11.2.
     """
     return [n for n in ctrl.states if n == "dch_0_hat" or (n.startswith("h") and n.endswith("_c_hat"))]
 
@@ -167,7 +167,7 @@ def drag_estimate_states(ctrl) -> list[str]:
 def loop(cfg: DragFreeConfig, orb: dict, ctrl) -> ClosedLoop:
     """The closed loop: truth, ion-thruster electronics (range, resolution), accelerometer, controller.
 
-    Canuto et al. (2018), Ch 11.2; Canuto, Automatica 44(7) 2008.
+    Canuto et al. (2018), Sec 11.2; Canuto, Automatica 44(7) 2008.
     """
     truth = drag_free_truth(
         mass=cfg.mass, drag_mean=orb["drag_mean"], n_orb=orb["n"], drag_h1=cfg.drag_h1, drag_h2=cfg.drag_h2,
@@ -202,7 +202,7 @@ def inequalities(cfg: DragFreeConfig, d: dict) -> dict:
     -------
     dict
         ``sensitivity`` (whole loop), ``stability`` (``StabilityCheck``), ``performance``
-        (``PerformanceCheck`` on ``cfg.band`` against ``cfg.requirement``). Canuto et al. (2018), Ch 14.6.
+        (``PerformanceCheck`` on ``cfg.band`` against ``cfg.requirement``). Canuto et al. (2018), Sec 14.4.
     """
     ctrl, em = d["controller"], d["em"]
     f = frequency_grid(cfg.T, 1e-5, 600)

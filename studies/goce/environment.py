@@ -1,5 +1,5 @@
 """Truth of the GOCE-like mission: orbit, Sun, magnetic environment and torques, attitude + drag-free plant,
-and the small-angle attitude dynamics about the orbital frame (Canuto et al. 2018, Ch 4.6, 7.4, 12)."""
+and the small-angle attitude dynamics about the orbital frame (Canuto et al. 2018, Sec 4.6 and 7.5, Ch 12)."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ def sun_direction(epoch_jd: float) -> np.ndarray:
 
     The truth orbit has its node at right ascension 0, so the Sun is placed at right ascension -90 deg
     with the declination of :func:`emcraft.symbolic.sun.sun_position` at ``epoch_jd`` (constant over the
-    run: the Sun moves ~1 deg/day). Returns shape ``(3,)``. Canuto et al. (2018), Ch 3.6 and 12.
+    run: the Sun moves ~1 deg/day). Returns shape ``(3,)``. Canuto et al. (2018), Sec 5.3 and Ch 12.
     """
     from ...symbolic.sun import sun_position
 
@@ -59,7 +59,7 @@ def magnetic_environment(
     and of the nadir ``nadir_B_x..z`` (seen by the coarse Earth/Sun sensor) [-], and ``sun_visible``
     (0 in the Earth's cylindrical shadow, else 1). The orbit is
     circular (radius ``a``, inclination ``inc``, node at 0, argument of latitude ``n t``); the Earth
-    turns at ``OMEGA_EARTH`` from ``theta = 0`` at ``t = 0``. Canuto et al. (2018), Ch 4.6 and 9.7.
+    turns at ``OMEGA_EARTH`` from ``theta = 0`` at ``t = 0``. Canuto et al. (2018), Sec 4.6 and 9.7.
     """
     t = ca.SX.sym("t")
     m = symbols("m_B_x m_B_y m_B_z")
@@ -114,7 +114,7 @@ def linear_attitude(orb: dict, k_aero: float | None = None) -> tuple[np.ndarray,
     Linearised from :func:`emcraft.symbolic.rigid_body.orbital_attitude_model` (GOCE inertia, gravity
     gradient, orbital-rate coupling) at ``q_BO = 1``, plus the fins' weathervane stiffness ``k_aero`` on
     pitch and yaw [N m/rad] (default ``aero_stiffness_pitch_yaw`` of ``goce.json``, as :func:`truth`).
-    Returns ``A`` (6, 6) [1/s, 1/s^2] and ``B_tau`` (6, 3) [1/(kg m^2)]. Canuto et al. (2018), Ch 7.4.
+    Returns ``A`` (6, 6) [1/s, 1/s^2] and ``B_tau`` (6, 3) [1/(kg m^2)]. Canuto et al. (2018), Sec 7.5.
     """
     body = orbital_attitude_model(goce_inertia("launch"), orbit_rate=orb["n"])
     th, w, tau = ca.SX.sym("th", 3), ca.SX.sym("w", 3), ca.SX.sym("tau", 3)
@@ -132,7 +132,7 @@ def linear_attitude(orb: dict, k_aero: float | None = None) -> tuple[np.ndarray,
 def field_orbital(orb: dict, t: np.ndarray) -> np.ndarray:
     """Predicted field in the orbital frame [T], shape ``(n, 3)``, at times ``t`` [s], shape ``(n,)``: the
     :func:`magnetic_environment` model (IGRF-2020 tilted dipole rotating with the Earth, this study's
-    circular orbit) at the nominal attitude. Canuto et al. (2018), Ch 4.6."""
+    circular orbit) at the nominal attitude. Canuto et al. (2018), Sec 4.6."""
     t = np.asarray(t, dtype=float).reshape(-1)
     a = R_EARTH + goce("mean_altitude_km") * 1e3
     env = magnetic_environment(orb["n"], a, goce("inclination_deg") * DEG, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))

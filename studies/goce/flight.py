@@ -162,7 +162,7 @@ def attitude_inequalities(cfg: Mission, designs) -> list[dict]:
     Returns
     -------
     list of dict
-        Per axis: ``sensitivity`` and ``stability`` (``StabilityCheck``). Canuto et al. (2018), Ch 14.6.
+        Per axis: ``sensitivity`` and ``stability`` (``StabilityCheck``). Canuto et al. (2018), Sec 14.3.
     """
     out = []
     f = frequency_grid(cfg.T, 1e-5, 500)
@@ -238,7 +238,7 @@ def mode_manager(actuation: str = "hybrid", autonomous: bool = False) -> ModeMan
 def bdot_gain(cfg: Mission, orb: dict) -> float:
     """B-dot gain ``bdot_gain_factor * 2 n (1 + sin xi_m) J_min`` [N m s] (``ch07-bdot-detumbling``).
 
-    Canuto et al. (2018), Ch 7.7; Avanzini & Giulietti, JGCD 35(4) 2012.
+    Canuto et al. (2018), Sec 7.6 and 9.7; Avanzini & Giulietti, JGCD 35(4) 2012.
     """
     xi = magnetic_equator_inclination(goce("inclination_deg") * DEG)
     return cfg.bdot_gain_factor * laws.bdot_gain(orb["n"], xi, float(np.min(np.diag(goce_inertia("launch")))))
@@ -268,7 +268,7 @@ def coarse_predictor(cfg: Mission):
     The per-axis embedded model of :func:`axis_designs` (double integrator + torque disturbance) placed
     at ``f_coarse_pred`` (poles spread 1.5x); its static gains ``G L`` per axis become the gains of
     :class:`emcraft.symbolic.quaternion_predictor.TorqueQuaternionPredictor`. Canuto et al. (2018),
-    Ch 6.5, 12 and 14.3.
+    Sec 6.5 and 14.3, Ch 12.
     """
     from ...symbolic.quaternion_predictor import TorqueQuaternionPredictor
 

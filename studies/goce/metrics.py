@@ -41,7 +41,7 @@ def mission_metrics(ds, mission: Mission, settle: float = 100.0, mass: float = g
         ``requirements`` (the four ``RequirementResult``: APE, RPE, attitude ASD, acceleration ASD); the coarse-
         pointing figures and arrays of :func:`coarse_metrics` are included. When drag-free
         normal mode is never entered, the requirements are evaluated from ``t_request_normal + settle``
-        and ``mode_sequence_completed`` is 0. Canuto et al. (2018), Ch 12.2; ECSS-E-ST-60-10C.
+        and ``mode_sequence_completed`` is 0. Canuto et al. (2018), Sec 12.3; ECSS-E-ST-60-10C.
     """
     req = requirements(mission.actuation)
     t = ds["time"].values
@@ -121,7 +121,7 @@ def coarse_metrics(ds, mission: Mission, window: float = 60.0) -> tuple[dict, di
         ``fine1_model_error_max`` (largest attitude model error over the 60 s after entering fine
         pointing 1: the reference transfer is bumpless when it stays at the star tracker's noise) [rad]
         and ``ref_transfer_duration`` (time from fine 1 entry until the reference offset is zero) [s].
-        Canuto et al. (2018), Ch 7.7 and 12.
+        Canuto et al. (2018), Sec 7.6 and Ch 12.
     """
     t = ds["time"].values
     out, y = ds["out"], ds["y"]

@@ -48,7 +48,7 @@ def plot_acceleration_asd(ax, a_ng, sel, req: dict, label: str, T: float = 0.1) 
         From :func:`requirements`.
     label : str
     T : float
-        Sampling period [s]. Canuto et al. (2018), Ch 11.2.
+        Sampling period [s]. Canuto et al. (2018), Sec 11.2.
     """
     f, S = welch_psd(a_ng[sel], T, nperseg=min(4000, int(sel.sum())))
     ax.loglog(f[1:], np.sqrt(S[1:]), label=label)

@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # Embedded Model Control design, step by step (Canuto et al. 2018, Sec 14.7)
+# # Embedded Model Control design, step by step (Canuto et al. 2018, Ch 14)
 #
 # One attitude axis: inertia ``J = 200 kg m^2``, control period ``T = 0.1 s``, a star tracker of 2 arcsec
 # (1 sigma), a random-walk disturbance torque. The truth also has a lightly damped appendage mode at
@@ -102,7 +102,7 @@ print(f"S low-frequency asymptote: order {sp.S_low.order}, coefficient {sp.S_low
 # %% [markdown]
 # ## 4. The stability inequality against the neglected dynamics
 # $\eta(f) = |V(f)|\,|\partial P(f)| < 1$ at every frequency, with $\partial P$ the fractional model error
-# of the appendage mode and of the latency (Sec 14.6).
+# of the appendage mode and of the latency (Sec 14.2).
 
 # %%
 unc = [resonance_uncertainty(f_mode, zeta, mu), delay_uncertainty(latency)]

@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # Pole placement against the requirements: a trade-off sweep (Canuto et al. 2018, Sec 14.6-14.7)
+# # Pole placement against the requirements: a trade-off sweep (Canuto et al. 2018, Sec 14.3-14.4)
 #
 # The predictor bandwidth is the EMC designer's main knob. Too slow, and the random-walk disturbance is
 # not rejected: the **performance inequality** fails. Too fast, and the star-tracker noise and the

@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # Thruster layout and propellant-optimal distribution, step by step (Canuto et al. 2018, Sec 9.4)
+# # Thruster layout and propellant-optimal distribution, step by step (Canuto et al. 2018, Sec 9.3)
 #
 # Eight proportional micro-thrusters at the corners of a box (half-sizes ``a, b, c``), each pointing along
 # a Walsh pattern of one direction ``(alpha, beta, gamma)``: the thrust-to-wrench matrix ``B`` (6 x 8)

@@ -4,7 +4,7 @@ Truth: rigid body with 4 reaction wheels on a pyramid (:func:`emcraft.symbolic.r
 a disturbance torque ``tau_d_B = c_B + a_B sin(omega_o t) + white`` embedded with
 :func:`emcraft.symbolic.model.augment`, wheel motors with saturation, quantisation and a first-order lag
 (:func:`emcraft.sim.closed_loop.actuator_model`). Sensor: a star tracker reading ``q_BN`` with white noise
-(per quaternion component). Controller (Canuto et al. 2018, Ch 7.6, star-tracker-only predictor; Ch 14):
+(per quaternion component). Controller (Canuto et al. 2018, Sec 7.6, star-tracker-only predictor; Ch 14):
 per body axis an embedded model ``theta, omega, d`` (double integrator driven by the commanded
 acceleration plus a random-walk disturbance ``d``), a static noise estimator ``w_bar = L e_m`` with
 ``e_m = theta_meas - theta_hat``, and the PD law with disturbance rejection

@@ -1,4 +1,4 @@
-"""Fit of an embedded disturbance model to a PSD or a time series (Ch 4.8)."""
+"""Fit of an embedded disturbance model to a PSD or a time series (Sec 4.8)."""
 
 import numpy as np
 import pytest

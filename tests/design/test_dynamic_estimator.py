@@ -1,4 +1,4 @@
-"""Automatic noise-estimator structure (static / integral chain / free-pole dynamic feedback), Ch 14.3."""
+"""Automatic noise-estimator structure (static / integral chain / free-pole dynamic feedback), Sec 14.3."""
 
 import casadi as ca
 import numpy as np

@@ -1,4 +1,4 @@
-"""Panel model, free-molecular aerodynamics and solar radiation pressure (Ch 4.4-4.5): hand checks."""
+"""Panel model, free-molecular aerodynamics and solar radiation pressure (Sec 4.3-4.4): hand checks."""
 
 import casadi as ca
 import numpy as np

@@ -1,4 +1,4 @@
-"""Diffuse-re-emission (Schaaf-Chambre/Sentman) panel aerodynamics and the weathervane stiffness (Ch 4.4).
+"""Diffuse-re-emission (Schaaf-Chambre/Sentman) panel aerodynamics and the weathervane stiffness (Sec 4.4).
 
 The exact Jacobian of :func:`aero_stiffness` is checked against the hand flat-plate/box estimate
 ``q [A_plate l C_N_alpha + A_edge l C_t0]`` of the GOCE-like panels, against finite differences, and the

@@ -1,4 +1,4 @@
-"""Stochastic embedded disturbance models and their spectral densities (Ch 4.8)."""
+"""Stochastic embedded disturbance models and their spectral densities (Sec 4.8)."""
 
 import numpy as np
 import pytest

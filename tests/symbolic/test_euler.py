@@ -1,4 +1,4 @@
-"""Euler angles, all 12 sequences (Ch 2.5): round trips away from and at gimbal lock, SciPy agreement,
+"""Euler angles, all 12 sequences (Sec 2.6): round trips away from and at gimbal lock, SciPy agreement,
 the textbook 321 matrix, Jacobians, CasADi == numpy, invalid sequences."""
 
 from __future__ import annotations

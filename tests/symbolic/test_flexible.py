@@ -1,4 +1,4 @@
-"""Flexible appendage and sloshing modes coupled with the rigid body (Ch 4.7)."""
+"""Flexible appendage and sloshing modes coupled with the rigid body (Sec 4.7)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Frames (Ch 2.8): orbital (LVLH) frame and its angular velocity, spherical coordinates, ECI <-> ECEF."""
+"""Frames (Sec 2.5): orbital (LVLH) frame and its angular velocity, spherical coordinates, ECI <-> ECEF."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Zonal gravity and the exponential atmosphere (Canuto et al. 2018, Ch 4.2, 4.5; Vallado 2013)."""
+"""Zonal gravity and the exponential atmosphere (Canuto et al. 2018, Sec 4.2, 4.5; Vallado 2013)."""
 
 import casadi as ca
 import numpy as np

@@ -1,4 +1,4 @@
-"""Tsiolkovsky, delta-V budgets, reliability (Canuto et al. 2018, Ch 9.1-9.2)."""
+"""Tsiolkovsky, delta-V budgets, reliability (Canuto et al. 2018, Sec 9.1-9.2)."""
 
 import casadi as ca
 import numpy as np

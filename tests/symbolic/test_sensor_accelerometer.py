@@ -1,4 +1,4 @@
-"""Six-DOF electrostatic accelerometer: stiffness, suspension loop, outputs, pickoff-noise floor (Ch 8.3)."""
+"""Six-DOF electrostatic accelerometer: stiffness, suspension loop, outputs, pickoff-noise floor (Sec 8.4)."""
 
 import casadi as ca
 import numpy as np

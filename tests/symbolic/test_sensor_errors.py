@@ -1,4 +1,4 @@
-"""Sensor error models: unit conversions, exact discretisation, Allan deviation, bad input (Ch 8.2)."""
+"""Sensor error models: unit conversions, exact discretisation, Allan deviation, bad input (Sec 8.2)."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Spinning-mass gyro Model, RIG embedded model and EMC step (Ch 8.3)."""
+"""Spinning-mass gyro Model, RIG embedded model and EMC step (Sec 8.5)."""
 
 import casadi as ca
 import numpy as np

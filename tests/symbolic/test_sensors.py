@@ -1,4 +1,4 @@
-"""Attitude/orbit sensors: noise statistics per axis, frames, fusion, Model vs numpy, bad input (Ch 8.4-8.8)."""
+"""Attitude/orbit sensors: noise statistics per axis, frames, fusion, Model vs numpy, bad input (Sec 8.6-8.10)."""
 
 import casadi as ca
 import numpy as np

@@ -1,4 +1,4 @@
-"""Sun position, Earth shadow, IGRF-14 and the tilted dipole (Ch 4.5-4.6) against published values."""
+"""Sun position, Earth shadow, IGRF-14 and the tilted dipole (Sec 4.3 and 4.6) against published values."""
 
 import datetime
 

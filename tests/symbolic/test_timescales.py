@@ -1,4 +1,4 @@
-"""Time scales (Ch 2.8): published reference values (Meeus, Vallado, SOFA test suite, IERS Bulletin C),
+"""Time scales (Sec 2.5): published reference values (Meeus, Vallado, SOFA test suite, IERS Bulletin C),
 round trips, CasADi == numpy, bad input."""
 
 from __future__ import annotations

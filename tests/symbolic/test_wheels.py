@@ -1,4 +1,4 @@
-"""Reaction wheels, CMGs and magnetic torquers (Canuto et al. 2018, Ch 9.5-9.7)."""
+"""Reaction wheels, CMGs and magnetic torquers (Canuto et al. 2018, Sec 9.5-9.7)."""
 
 import casadi as ca
 import numpy as np
