@@ -254,12 +254,30 @@ def asd_bound(
     )  # fmt: skip
 
 
-def requirement_table(results: Sequence[RequirementResult]) -> str:
-    """Readable table of requirement results (name, value, bound, margin, PASS/FAIL, detail)."""
-    lines = [f"{'requirement':<10} {'value':>12} {'bound':>12} {'margin':>8}  verdict  detail"]
-    for r in results:
+def requirement_table(results: Sequence[RequirementResult], not_claimed: Sequence[str | None] | None = None) -> str:
+    """Readable table of requirement results: name, value, bound, margin, PASS/FAIL, claimed, detail.
+
+    Parameters
+    ----------
+    results : sequence of RequirementResult
+    not_claimed : sequence of str or None, optional
+        Per row, why the study does not claim it (``None``: claimed, the default for every row). A row
+        that is reported but not claimed says so, so a FAIL there is not read next to "all claims hold"
+        as a broken claim.
+
+    Returns
+    -------
+    str
+    """
+    results = list(results)
+    why = list(not_claimed) if not_claimed is not None else [None] * len(results)
+    if len(why) != len(results):
+        raise InputError(f"not_claimed: expected one entry per result ({len(results)}), got {len(why)}")
+    lines = [f"{'requirement':<10} {'value':>12} {'bound':>12} {'margin':>8}  verdict  claimed  detail"]
+    for r, w in zip(results, why):
         lines.append(
-            f"{r.name:<10} {r.value:12.4g} {r.bound:12.4g} {r.margin:8.1%}  {'PASS' if r.passed else 'FAIL':<7}  {r.unit}; {r.detail}"
+            f"{r.name:<10} {r.value:12.4g} {r.bound:12.4g} {r.margin:8.1%}  {'PASS' if r.passed else 'FAIL':<7}  "
+            f"{'yes' if w is None else 'no':<7}  {r.unit}; {r.detail}" + ("" if w is None else f"; not claimed: {w}")
         )
     return "\n".join(lines)
 

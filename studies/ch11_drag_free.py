@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..sim.plots import save as save_figure
 from ..sim.requirements import asd_bound
 from ..symbolic.spectral import welch_psd
 from .framework import StudyResult, claim
@@ -142,6 +143,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     axes[2].set_title("loop S and V")
     fig.tight_layout()
     path = Path(out_dir) / "drag_free.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

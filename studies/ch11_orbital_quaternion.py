@@ -28,6 +28,7 @@ import numpy as np
 from ..design.emc import design_predictor, rate_chain_axis_model
 from ..design.poles import spread_geometric
 from ..sim.integrate import integrate, simulate_discrete
+from ..sim.plots import save as save_figure
 from ..symbolic.attitude import small_angle_error
 from ..symbolic.codegen import compile_function, max_relative_difference
 from ..symbolic.constants import DEG, MU_EARTH, R_EARTH
@@ -176,6 +177,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     fig.suptitle("orbital quaternion prediction")
     fig.tight_layout()
     path = Path(out_dir) / "orbital_quaternion.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

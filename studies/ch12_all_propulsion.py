@@ -82,6 +82,7 @@ from ..design.linearize import linearize
 from ..design.poles import spread_geometric
 from ..design.sensitivity import frequency_grid, loop_sensitivity
 from ..sim.closed_loop import ClosedLoop, Sensor, actuator_model
+from ..sim.plots import save as save_figure
 from ..sim.requirements import ape, asd_bound, requirement_table, rpe
 from ..symbolic.allocation import Allocator
 from ..symbolic.attitude import dcm_from_quat, rotvec_from_quat
@@ -687,7 +688,7 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     p = Path(out_dir) / "all_propulsion_asd.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
 
@@ -725,7 +726,7 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
         a.grid(True, alpha=0.3)
     fig.tight_layout()
     p = Path(out_dir) / "all_propulsion_histories.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p)
     plt.close(fig)
     paths.append(p)
     return paths

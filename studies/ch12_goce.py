@@ -122,7 +122,7 @@ from .goce.dragfree import inequalities as drag_free_inequalities
 from .goce.flight import attitude_inequalities
 from .goce.metrics import coarse_claims, flown_claims, requirement_claims
 from .goce.mission import fly
-from .goce.plots import plot_mission
+from .goce.plots import plot_mission, write_mission_results
 
 NAME = "goce"
 CHAPTER = 12
@@ -179,6 +179,12 @@ def check(result: StudyResult) -> list:
     return claims
 
 
+def write_results(result: StudyResult, out_dir: Path) -> list[Path]:
+    """The generated C (``generated_c/``) and ``requirements.txt``: written with or without the figures
+    (:func:`emcraft.studies.goce.plots.write_mission_results`)."""
+    return write_mission_results(result, out_dir)
+
+
 def plot(result: StudyResult, out_dir: Path) -> list[Path]:
-    """Mode timeline, attitude errors, acceleration ASD vs requirement, thrust and dipoles; copy the C."""
+    """Mode timeline, attitude errors, acceleration ASD vs requirement, thrust and dipoles."""
     return plot_mission(result, out_dir)

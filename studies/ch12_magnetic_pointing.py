@@ -68,6 +68,7 @@ import casadi as ca
 import numpy as np
 
 from ..sim.closed_loop import ClosedLoop, actuator_model
+from ..sim.plots import save as save_figure
 from ..sim.requirements import ape, requirement_table, rpe
 from ..symbolic.attitude import skew, small_angle_error
 from ..symbolic.controller import Controller
@@ -470,6 +471,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     path = Path(out_dir) / "magnetic_pointing.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

@@ -6,7 +6,15 @@ A study is one module of :mod:`emcraft.studies` (named after its chapter, ``ch07
 - a frozen dataclass ``Config`` with a classmethod ``quick()`` (the CI variant);
 - ``run(cfg) -> StudyResult``: pure, returns numbers (metrics with units) and arrays for plots;
 - ``check(result) -> list[Claim]``: the claim of the docstring turned into thresholds;
-- ``plot(result, out_dir) -> list[Path]``: PNG figures.
+- ``plot(result, out_dir) -> list[Path]``: PNG figures (drawn in :func:`emcraft.sim.plots.book_style`;
+  save them with :func:`emcraft.sim.plots.save`, which keeps legends off the data);
+- optionally ``write_results(result, out_dir) -> list[Path]``: results that are not figures (generated
+  C, requirement tables, campaign stores), written also with ``--no-figures``.
+
+Long studies report progress: :func:`phase` prints a line per phase or mode transition, the closed-loop
+engine's chunks and Monte Carlo runs draw tqdm bars on a TTY (:func:`progress_enabled`), and a campaign
+keeps its store in the output folder (:func:`campaign_store`) so that an interrupted ``emcraft run``
+resumes.
 
 :func:`run_study` runs one, writes the figures and ``summary.json`` (metrics with units, each claim with
 its threshold, value and pass/fail, software versions, wall time) and returns the summary.

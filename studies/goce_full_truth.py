@@ -117,6 +117,7 @@ import numpy as np
 from ..design.emc import design_predictor, rate_chain_axis_model
 from ..design.poles import spread_geometric
 from ..sim.closed_loop import ClosedLoop, Sensor
+from ..sim.plots import save as save_figure
 from ..sim.requirements import requirement_table
 from ..symbolic.aero import aero_force_torque, atmosphere_relative_velocity
 from ..symbolic.atmosphere import altitude, density_exponential
@@ -637,6 +638,6 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
     fig.suptitle("goce controller vs 6-DOF truth (J2..J6, panel drag, SRP, gravity gradient, rotating dipole)")
     fig.tight_layout()
     path = Path(out_dir) / "goce_full_truth.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return [path]

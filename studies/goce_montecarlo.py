@@ -62,7 +62,6 @@ import dataclasses
 import json
 import os
 import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,7 +85,7 @@ from ..symbolic.model import Model, augment, connect, symbols
 from ..symbolic.rigid_body import inertia_params, validate_inertia
 from ..symbolic.spectral import welch_psd
 from . import goce
-from .framework import StudyResult, claim, holds
+from .framework import StudyResult, campaign_store, claim, holds, progress_enabled
 from .goce.data import goce as goce_figure
 from .goce.data import goce_inertia
 
@@ -128,8 +127,10 @@ class Config:
     scheduler : str
         Dask scheduler address (empty: ``EMCRAFT_SCHEDULER``, else the local pool).
     store : str
-        Campaign store folder (resumed when it holds the same campaign). Empty: a temporary store that
-        ``plot`` copies to ``OUT/campaign.zarr``; pass ``--set store=PATH`` to keep and resume one.
+        Campaign store folder (resumed when it holds the same campaign). Empty: ``OUT/campaign.zarr``
+        (``campaign-quick.zarr`` with ``--quick``) in the output folder of ``emcraft run``, so an
+        interrupted run resumes with the same command; a temporary store copied there by
+        ``write_results`` when ``run`` is called directly.
     pass_rate : float
         Claimed fraction of runs meeting each requirement.
     inertia_rel, transverse_diff_rel : float
@@ -504,13 +505,10 @@ def campaign(cfg: Config, store: str | Path, *, progress: bool = True):
 def run(cfg: Config) -> StudyResult:
     """Run the campaign, compute the pass rates and the statistics."""
     res = StudyResult()
-    if cfg.store:
-        store, tmp = Path(cfg.store), None
-    else:
-        tmp = Path(tempfile.mkdtemp(prefix="goce_mc_"))
-        atexit.register(shutil.rmtree, tmp, True)  # plot() copies the store out; removed at exit anyway
-        store = tmp / "campaign.zarr"
-    s = campaign(cfg, store)
+    store, tmp = campaign_store(cfg.store)  # OUT/campaign.zarr under `emcraft run`: a rerun resumes it
+    if tmp is not None:  # run() called directly: write_results copies the store out; removed at exit anyway
+        atexit.register(shutil.rmtree, tmp, True)
+    s = campaign(cfg, store, progress=progress_enabled())
     st = CampaignStore(store)
     recs = [r for r in st.records() if r["index"] < cfg.n_runs]
     ok = [r for r in recs if r["status"] == "ok"]
@@ -565,7 +563,7 @@ def check(result: StudyResult) -> list:
 
 
 def plot(result: StudyResult, out_dir: Path) -> list[Path]:
-    """Envelope of the attitude error and of the residual-acceleration ASD over the runs; keep the store."""
+    """Envelope of the attitude error and of the residual-acceleration ASD over the runs."""
     from ..sim.plots import book_style, plot_envelope, save
 
     d = result.data
@@ -598,16 +596,36 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
             ax.set_ylim(None, 10 * req["accel_asd"])
             ax.legend(loc="lower right")
             paths.append(save(fig, out / "goce_montecarlo_acceleration_asd.png"))
+    return paths
+
+
+def write_results(result: StudyResult, out_dir: Path) -> list[Path]:
+    """``campaign_summary.txt`` and the campaign store in the output folder (copied there from a temporary
+    store when ``run`` was called outside ``emcraft run``): results, written with or without figures.
+
+    Parameters
+    ----------
+    result : StudyResult
+    out_dir : Path
+
+    Returns
+    -------
+    list of Path
+        The store and the summary table.
+    """
+    d = result.data
+    out = Path(out_dir)
     store = Path(d["store"])
-    dst = out / "campaign.zarr"
-    if store.resolve() != dst.resolve():
+    if d.get("tmp") is not None:
+        dst = out / "campaign.zarr"
         if dst.exists():
             shutil.rmtree(dst)
         shutil.copytree(store, dst)
-    if d.get("tmp") is not None:
         shutil.rmtree(d["tmp"], ignore_errors=True)
-    (out / "campaign_summary.txt").write_text(d["summary_table"] + "\n")
-    return paths
+        store = dst
+    summary = out / "campaign_summary.txt"
+    summary.write_text(d["summary_table"] + "\n")
+    return [store, summary]
 
 
 def _t_normal(result: StudyResult) -> np.ndarray:

@@ -37,5 +37,5 @@ from .flight import (
 )
 from .metrics import coarse_claims, coarse_metrics, flown_claims, mission_metrics, requirement_claims
 from .mission import build, casadi_replay, fly, initial_state
-from .plots import plot_acceleration_asd, plot_attitude_errors, plot_mission
+from .plots import plot_acceleration_asd, plot_attitude_errors, plot_mission, write_mission_results
 from .sensors import sensors

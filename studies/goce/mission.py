@@ -15,7 +15,7 @@ from ...sim.requirements import requirement_table
 from ...symbolic.codegen import export_controller, run_harness, valgrind_available
 from ...symbolic.controller import Controller
 from ...symbolic.spectral import white_noise_sigma
-from ..framework import StudyResult
+from ..framework import StudyResult, phase
 from .config import MODES, Mission, requirements
 from .dragfree import DragFreeConfig
 from .dragfree import design as drag_free_design
@@ -81,9 +81,12 @@ def fly(cfg: Mission, res: StudyResult, prefix: str, valgrind: bool) -> dict:
 
     Metrics go to ``res`` with ``prefix``; arrays to ``res.data``. Returns :func:`build`'s dict.
     """
+    who = f"{cfg.actuation} actuation"
+    phase(f"{who}: designing the flight software and the closed loop")
     b = build(cfg)
     loop, ctrl, orb = b["loop"], b["controller"], b["orb"]
     sched = request_schedule(cfg)
+    phase(f"{who}: simulating {cfg.duration:.0f} s of flight (fused, compiled)")
     t0 = time.perf_counter()
     ds = loop.simulate(cfg.duration, x0=initial_state(cfg, orb), ref=sched, seed=cfg.seed,
                        z0=initial_controller_state(cfg, ctrl),
@@ -98,10 +101,14 @@ def fly(cfg: Mission, res: StudyResult, prefix: str, valgrind: bool) -> dict:
         res.add(f"{prefix}{k}", v, METRIC_UNITS.get(k, "-"))
     req = requirements(cfg.actuation)
     err, sel = arrays["err"], arrays["sel"]
-    res.add(f"{prefix}requirement_table", requirement_table(arrays["requirements"]), "-")
+    # the as-flown (torquers-only) variant is not claimed to meet the attitude ASD (flown_claims): say so
+    asd_why = None if cfg.actuation == "hybrid" else "torquers-only pointing is not required to meet the attitude ASD"
+    res.add(f"{prefix}requirement_table", requirement_table(arrays["requirements"], [None, None, asd_why, None]), "-")
     entered = {MODES[k]: float(t[np.argmax(mode == k)]) if np.any(mode == k) else np.inf for k in range(5)}
     for k, v in entered.items():
         res.add(f"{prefix}t_enter_{k}", v, "s")
+        phase(f"{who}: mode {k} entered at t = {v:.0f} s" if np.isfinite(v) else f"{who}: mode {k} never entered")
+    phase(f"{who}: generated C against the CasADi step")
     # generated C on the recorded inputs vs the CasADi step, from the state the flight started in
     rows = replay_rows(ds, ctrl, sched)
     from tempfile import mkdtemp

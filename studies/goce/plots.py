@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...sim.plots import save as save_figure
 from ...symbolic.spectral import welch_psd
 from ..framework import StudyResult
 
@@ -59,8 +60,42 @@ def plot_acceleration_asd(ax, a_ng, sel, req: dict, label: str, T: float = 0.1) 
     ax.grid(True, which="both", alpha=0.3)
 
 
+def distinct_sensitivities(sens: list, labels: list[str], rtol: float = 1e-9) -> tuple[list, list[str]]:
+    """Merge loops whose S and V are the same (identical axis designs), so that no legend entry points at a
+    curve hidden under another: ``attitude x, y, z`` instead of three coincident curves.
+
+    Parameters
+    ----------
+    sens : list of Sensitivity
+    labels : list of str
+    rtol : float
+        Relative tolerance on ``|S|`` and ``|V|`` over the grid.
+
+    Returns
+    -------
+    (list of Sensitivity, list of str)
+    """
+    out, names = [], []
+    for s, lab in zip(sens, labels):
+        for k, o in enumerate(out):
+            if (s.f.shape == o.f.shape and np.allclose(np.abs(s.S), np.abs(o.S), rtol=rtol, atol=0)
+                    and np.allclose(np.abs(s.V), np.abs(o.V), rtol=rtol, atol=0)):  # fmt: skip
+                names[k].append(lab)
+                break
+        else:
+            out.append(s)
+            names.append([lab])
+    merged = []
+    for group in names:
+        if len(group) > 1 and all(g.split()[:-1] == group[0].split()[:-1] for g in group):
+            merged.append(" ".join(group[0].split()[:-1]) + " " + ", ".join(g.split()[-1] for g in group) + " (same)")
+        else:
+            merged.append(" = ".join(group))
+    return out, merged
+
+
 def plot_mission(result: StudyResult, out_dir: Path) -> list[Path]:
-    """Mode timeline, attitude errors, acceleration ASD vs requirement, thrust and dipoles; copy the C.
+    """Mode timeline, attitude errors, acceleration ASD vs requirement, thrust and dipoles.
 
     Parameters
     ----------
@@ -71,10 +106,8 @@ def plot_mission(result: StudyResult, out_dir: Path) -> list[Path]:
     Returns
     -------
     list of Path
-        The PNG figures (the generated C and ``requirements.txt`` are written next to them).
+        The PNG figures (:func:`write_mission_results` writes the generated C and ``requirements.txt``).
     """
-    import shutil
-
     import matplotlib.pyplot as plt
 
     d = result.data
@@ -90,19 +123,22 @@ def plot_mission(result: StudyResult, out_dir: Path) -> list[Path]:
     plot_attitude_errors(axes[0, 1], d["t"], d["err"], d["req"]["ape"])
     plot_acceleration_asd(axes[1, 0], d["a_ng"], d["sel"], d["req"], "residual a_ng (drag-free normal)")
     ax = axes[1, 1]
-    ax.plot(tm, d["F"] * 1e3, label="ion thrust [mN]")
+    (h_f,) = ax.plot(tm, d["F"] * 1e3, color="k", lw=1.0, label="ion thrust (left axis)")
     ax2 = ax.twinx()
-    ax2.plot(tm, d["m"], lw=0.4, alpha=0.6)
-    ax2.set_ylabel("dipoles [A m^2]")
+    hs = [ax2.plot(tm, d["m"][:, i], lw=0.5, alpha=0.8, color=f"C{i + 1}", ls=("-", "--", ":")[i],
+                   label=f"dipole $m_{c}$ (right axis)")[0] for i, c in enumerate("xyz")]  # fmt: skip
+    ax2.set_ylabel("torquer dipoles [A m^2]")
     ax.set_xlabel("time [min]")
-    ax.set_ylabel("thrust [mN]")
+    ax.set_ylabel("ion thrust [mN]")
+    ax.set_title("actuators: ion thrust and magnetic torquers")
+    ax.legend(handles=[h_f, *hs], loc="upper left", bbox_to_anchor=(1.12, 1.0))
     ax.grid(True, alpha=0.3)
     ax = axes[2, 0]
     ax.semilogy(tm, np.rad2deg(d["w_norm"]) + 1e-9, lw=0.7)
     ax.axvline(d["t_despun"] / 60, color="k", ls=":", lw=0.8, label="despin ends")
     ax.axhline(0.3, color="r", ls="--", lw=0.8, label="0.3 deg/s")
     ax.set_xlabel("time [min]")
-    ax.set_ylabel("|omega_BO| [deg/s]")
+    ax.set_ylabel("body rate |omega_BO| [deg/s]")
     ax.set_title("coarse pointing: B-dot despin (torquers only)")
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
@@ -118,42 +154,58 @@ def plot_mission(result: StudyResult, out_dir: Path) -> list[Path]:
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.suptitle("GOCE-like mission (magnetic torquers + cold-gas thrusters + ion thrusters)")
-    fig.tight_layout()
-    path = out_dir / "goce_mission.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "goce_mission.png")
     from ...design.plots import plot_sensitivity
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    plot_sensitivity(d["sens"], labels=["drag-free", "attitude x", "attitude y", "attitude z"], ax=ax,
-                     title="loop sensitivities S and V (normal mode)")  # fmt: skip
-    fig.tight_layout()
-    sv_path = out_dir / "goce_sensitivities.png"
-    fig.savefig(sv_path, dpi=110)
-    plt.close(fig)
-    c_out = out_dir / "generated_c"
-    c_out.mkdir(exist_ok=True)
-    ex = d["export"]
-    for p in (ex.c_file, ex.h_file, ex.io_header, ex.main_c):
-        shutil.copy(p, c_out / p.name)
+    sens, labels = distinct_sensitivities(d["sens"], ["drag-free", "attitude x", "attitude y", "attitude z"])
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    plot_sensitivity(sens, labels=labels, ax=ax, title="loop sensitivities S and V (normal mode)")
+    sv_path = save_figure(fig, out_dir / "goce_sensitivities.png")
     paths = [path, sv_path]
-    text = result["requirement_table"] + "\n"
     if "flown" in d:
         fl = d["flown"]
         fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
         plot_attitude_errors(axes[0], fl["t"], fl["err"], fl["req"]["ape"])
         axes[0].set_title("as flown: torquers only in fine 2 and drag-free (APE bound 5 mrad)")
         ax = axes[1]
-        ax.plot(fl["t"] / 60, fl["m"], lw=0.4)
         ax.set_xlabel("time [min]")
-        ax.set_ylabel("dipoles [A m^2]")
+        for i, c in enumerate("xyz"):
+            ax.plot(fl["t"] / 60, fl["m"][:, i], lw=0.4, ls=("-", "--", ":")[i], label=f"$m_{c}$")
+        ax.set_ylabel("torquer dipoles [A m^2]")
         ax.set_title("as flown: torquer dipoles")
+        ax.legend()
         ax.grid(True, alpha=0.3)
-        fig.tight_layout()
-        p_fl = out_dir / "goce_as_flown.png"
-        fig.savefig(p_fl, dpi=110)
-        plt.close(fig)
+        p_fl = save_figure(fig, out_dir / "goce_as_flown.png")
         paths.append(p_fl)
-        text += "\nas flown (magnetic torquers + ion thrusters)\n" + result["flown_requirement_table"] + "\n"
-    (out_dir / "requirements.txt").write_text(text)
     return paths
+
+
+def write_mission_results(result: StudyResult, out_dir: Path) -> list[Path]:
+    """The results of a ``goce`` run that are not figures: ``generated_c/`` and ``requirements.txt``.
+
+    Parameters
+    ----------
+    result : StudyResult
+        Of the ``goce`` study.
+    out_dir : Path
+
+    Returns
+    -------
+    list of Path
+        The C folder and the requirement table (every row with its verdict and whether it is claimed).
+    """
+    import shutil
+
+    out_dir = Path(out_dir)
+    c_out = out_dir / "generated_c"
+    c_out.mkdir(parents=True, exist_ok=True)
+    ex = result.data["export"]
+    for p in (ex.c_file, ex.h_file, ex.io_header, ex.main_c):
+        shutil.copy(p, c_out / p.name)
+    text = "hybrid actuation (magnetic torquers + cold-gas thrusters + ion thrusters)\n"
+    text += result["requirement_table"] + "\n"
+    if "flown_requirement_table" in result.metrics:
+        text += "\nas flown (magnetic torquers + ion thrusters)\n" + result["flown_requirement_table"] + "\n"
+    req = out_dir / "requirements.txt"
+    req.write_text(text)
+    return [c_out, req]

@@ -46,7 +46,12 @@ def test_white_noise_ape_and_asd():
 def test_table_and_bad_input():
     rows = [ape(np.ones(10) * 1e-6, 2e-6), rpe(np.ones(100) * 1e-6, T, 1.0, 1e-6)]
     text = requirement_table(rows)
-    assert "APE" in text and "PASS" in text
+    assert "APE" in text and "PASS" in text and "claimed" in text
+    assert all(" yes " in line for line in text.splitlines()[1:])
+    text = requirement_table(rows, [None, "reported only"])
+    assert text.splitlines()[2].endswith("not claimed: reported only") and " no " in text.splitlines()[2]
+    with pytest.raises(InputError, match="not_claimed: expected one entry per result"):
+        requirement_table(rows, [None])
     with pytest.raises(NonFiniteError, match="e: contains non-finite"):
         ape(np.array([0.0, np.nan]), 1.0)
     with pytest.raises(InputError, match="window"):

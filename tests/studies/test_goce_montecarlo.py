@@ -27,7 +27,8 @@ def test_quick_campaign_and_resume(tmp_path):
     assert m["t_despun_worst"]["value"] > 900.0
     assert m["t_enter_df_normal_worst"]["value"] < gm.Config.quick().horizon_quick
     assert m["pass_rate_coarse_pointing"]["value"] == 1.0
-    assert len(s["figures"]) == 2 and (tmp_path / "out" / "campaign.zarr" / "campaign.json").exists()
+    assert len(s["figures"]) == 2 and (tmp_path / "out" / "campaign_summary.txt").exists()
+    assert not (tmp_path / "out" / "campaign.zarr").exists()  # the given store is used in place, not copied
     st = CampaignStore(store)
     before = {r["index"]: r for r in st.records()}
     assert sorted(before) == list(range(8))
