@@ -444,8 +444,10 @@ def save(ax_or_fig, path: str | Path, *, dpi: float | None = None) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     mathtext_labels(fig)
     place_legends(fig)
-    if fig.get_layout_engine() is None:
-        fig.tight_layout()
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    if not isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine):  # constrained layout places legends itself
+        fig.tight_layout()  # again after the legends moved: room for them
     fig.savefig(path, dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return path
