@@ -39,6 +39,33 @@ CLAIM = "pointing error < 10 urad after 600 s in >= 95 % of 100 Monte Carlo runs
 class Config:
     """Campaign size and requirement.
 
+    Attributes
+    ----------
+    n_runs : int
+        Monte Carlo runs.
+    duration : float
+        Simulated time per run [s].
+    settle : float
+        Transient excluded from the pointing figures [s].
+    requirement : float
+        Pointing-error bound after the transient [rad].
+    pass_rate : float
+        Claimed fraction of runs meeting the requirement [-].
+    rms_p95_bound : float
+        Bound on the 95th percentile of the per-run RMS pointing error [rad].
+    asd_mask : float
+        Attitude-error ASD mask of the worst run on 2-500 mHz [rad/sqrt(Hz)].
+    seed : int
+        Campaign seed (run ``k`` depends only on ``(seed, k)``).
+    workers : int
+        Local process pool size (0: in this process).
+    scheduler : str
+        Dask scheduler address.
+    store : str
+        Campaign store folder.
+    log_every : int
+        Ticks between logged samples.
+
     ``store`` keeps the campaign (and lets an interrupted one resume); empty: ``OUT/campaign.zarr`` in the
     output folder of ``emcraft run`` (so the same command resumes it), a temporary folder when ``run`` is
     called directly.

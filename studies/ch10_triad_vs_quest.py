@@ -53,7 +53,27 @@ ARCSEC = np.pi / 180 / 3600
 
 @dataclass(frozen=True)
 class Config:
-    """Monte Carlo sizes and sensor accuracies (rad, per axis, 1 sigma)."""
+    """Monte Carlo sizes and sensor accuracies (per axis, 1 sigma).
+
+    Attributes
+    ----------
+    n_mc : int
+        Noisy Monte Carlo samples per scenario (sample covariances against the predicted ones).
+    n_free : int
+        Random attitudes of the noise-free agreement check, and of the noisy agreement with SVD.
+    seed : int
+        Seed of the random draws.
+    sigma_sun, sigma_mag : float
+        Sun-sensor and magnetometer direction noise [rad].
+    sun_mag_sep_deg : float
+        Angle between the Sun and magnetic-field directions [deg].
+    sigma_star : float
+        Star-tracker direction noise per star [rad].
+    fov_half_deg : float
+        Half field of view of the star tracker [deg].
+    n_stars : int
+        Stars in the field of view.
+    """
 
     n_mc: int = 20000
     n_free: int = 3000

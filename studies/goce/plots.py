@@ -125,7 +125,7 @@ def plot_mission(result: StudyResult, out_dir: Path) -> list[Path]:
     ax = axes[1, 1]
     (h_f,) = ax.plot(tm, d["F"] * 1e3, color="k", lw=1.0, label="ion thrust (left axis)")
     ax2 = ax.twinx()
-    hs = [ax2.plot(tm, d["m"][:, i], lw=0.5, alpha=0.8, color=f"C{i + 1}", ls=("-", "--", ":")[i],
+    hs = [ax2.plot(tm, d["m"][:, i], lw=0.5, color=f"C{i + 1}",
                    label=f"dipole $m_{c}$ (right axis)")[0] for i, c in enumerate("xyz")]  # fmt: skip
     ax2.set_ylabel("torquer dipoles [A m^2]")
     ax.set_xlabel("time [min]")
@@ -170,7 +170,7 @@ def plot_mission(result: StudyResult, out_dir: Path) -> list[Path]:
         ax = axes[1]
         ax.set_xlabel("time [min]")
         for i, c in enumerate("xyz"):
-            ax.plot(fl["t"] / 60, fl["m"][:, i], lw=0.4, ls=("-", "--", ":")[i], label=f"$m_{c}$")
+            ax.plot(fl["t"] / 60, fl["m"][:, i], lw=0.5, color=f"C{i + 1}", label=f"$m_{c}$")
         ax.set_ylabel("torquer dipoles [A m^2]")
         ax.set_title("as flown: torquer dipoles")
         ax.legend()

@@ -65,6 +65,13 @@ def test_quick_mission(tmp_path):
     c_dir = tmp_path / "generated_c"
     assert (c_dir / "goce_obc_step_io.h").exists() and (c_dir / "goce_obc_step_harness.c").exists()
     assert "GOCE_OBC_STEP_OUT_U_F_CMD" in (c_dir / "goce_obc_step_io.h").read_text()
+    # requirements.txt: every row says whether it is claimed; the as-flown attitude ASD is reported only
+    hybrid, flown = (tmp_path / "requirements.txt").read_text().split("as flown", 1)
+    rows = [ln for ln in hybrid.splitlines() if ln.startswith(("APE", "RPE", "ASD"))]
+    assert len(rows) == 4 and all(" PASS " in ln and " yes " in ln for ln in rows)
+    frows = [ln for ln in flown.splitlines() if ln.startswith(("APE", "RPE", "ASD"))]
+    assert [" no " in ln for ln in frows] == [False, False, True, False]
+    assert "not claimed: torquers-only pointing" in frows[2]
 
 
 def _step(ctrl):
