@@ -1,7 +1,7 @@
 """Stability and performance inequalities of EMC (Sec 14.2-14.4), with uncertainty models.
 
 **Stability inequality** (small gain): with a nominally stable loop of complementary sensitivity ``V`` and
-sensitivity ``S``, the loop with the uncertain plant stays stable if
+sensitivity ``S``, the loop with the uncertain plant stays stable if::
 
     eta(f) = |V(f)| |dP(f)| + |S(f)| |dH(f)| <= eta_max < 1   for every f,
 

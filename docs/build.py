@@ -73,7 +73,8 @@ def _api_pages() -> None:
     for key, title, mods in pages:
         lines = [f"# {title}", ""]
         for m in mods:
-            lines += [f"## `emcraft.{m}`", "", "```{automodule} emcraft." + m, ":members:", "```", ""]
+            # autodoc writes reStructuredText: parse it as such inside the MyST page
+            lines += [f"## `emcraft.{m}`", "", "```{eval-rst}", f".. automodule:: emcraft.{m}", "   :members:", "```", ""]
         (d / f"{key}.md").write_text("\n".join(lines))
     idx = [
         "# API reference",
@@ -85,11 +86,39 @@ def _api_pages() -> None:
         "```{toctree}",
         ":maxdepth: 1",
         "",
+        "symbolic",
         *[k for k, _, _ in pages],
         "```",
         "",
     ]
     (d / "index.md").write_text("\n".join(idx))
+    (d / "symbolic.md").write_text(_symbolic_overview())
+
+
+def _symbolic_overview() -> str:
+    """``emcraft.symbolic`` at a glance: its ``__all__`` in the chapter groups of ``symbolic/__init__.py``."""
+    import re
+
+    text = (ROOT / "symbolic" / "__init__.py").read_text()
+    tree = ast.parse(text)
+    groups: list[tuple[str, list[tuple[str, str]]]] = []
+    titles = {i + 1: m.group(1) for i, ln in enumerate(text.splitlines()) if (m := re.match(r"# --- (.*)", ln))}
+    title = "emcraft.symbolic"
+    for node in tree.body:
+        if not (isinstance(node, ast.ImportFrom) and node.level == 1):
+            continue
+        above = [t for ln, t in titles.items() if ln < node.lineno]
+        if above and above[-1] != title:
+            title = above[-1]
+        if not groups or groups[-1][0] != title:
+            groups.append((title, []))
+        groups[-1][1].extend((a.asname or a.name, f"emcraft.symbolic.{node.module}.{a.name}") for a in node.names)
+    lines = ["# `emcraft.symbolic` at a glance", "",
+             "The public names of `emcraft.symbolic` (its `__all__`), grouped as the package groups them;",
+             "each links to its documentation in the chapter pages.", ""]  # fmt: skip
+    for title, names in groups:
+        lines += [f"## {title}", "", ", ".join(f"{{py:obj}}`{n} <{target}>`" for n, target in names), ""]
+    return "\n".join(lines)
 
 
 def _tutorial() -> None:

@@ -882,7 +882,7 @@ def quat_from_small_angle(theta):
 
 @dual((3,), out=(3, 3))
 def dcm_from_small_angle(theta):
-    """First-order DCM of an infinitesimal rotation: ``I - skew(theta)`` (not orthogonal; error O(|theta|^2)).
+    """First-order DCM of an infinitesimal rotation: ``I - skew(theta)`` (not orthogonal; error ``O(|theta|^2)``).
 
     Parameters
     ----------

@@ -9,8 +9,7 @@ and the static noise estimator ``w_bar = (L_theta, L_d) e_m`` is driven by the m
 ``e_m = small_angle_error(q_meas, q_hat)`` (the error rotation of the measurement from the prediction,
 in predicted body axes). The angle is kept multiplicatively in the predicted quaternion:
 
-    q_hat(i+1) = quat_compose(quat_from_rotvec(T (omega_meas + d_hat)),
-                              quat_compose(quat_from_small_angle(L_theta e_m), q_hat)),
+    q_hat(i+1) = quat_compose(quat_from_rotvec(T (omega_meas + d_hat)), quat_compose(quat_from_small_angle(L_theta e_m), q_hat)),
     d_hat(i+1) = d_hat + L_d e_m.
 
 The gains come from asymptotic pole placement of the per-axis linear model (``emcraft.design.emc``; see

@@ -1,7 +1,7 @@
 """Momentum-exchange actuators and magnetic torquers (Canuto et al. 2018, Sec 9.5-9.7).
 
 Conventions (shared with :func:`emcraft.symbolic.rigid_body.rigid_body_model`)
-----------------------------------------------------------------------------
+------------------------------------------------------------------------------
 - Wheel spin axes are the **columns** of ``A_B`` (shape ``(3, n)``, unit, body axes).
 - ``h_w`` (``(n,)`` [N m s]) is each rotor's **absolute** axial momentum ``J_s (Omega + a . omega_BN_B)``
   (``Omega`` the speed relative to the body; see :mod:`emcraft.symbolic.rigid_body`); ``tau_w`` (``(n,)``
