@@ -466,5 +466,7 @@ def test_book_citations_name_sections_the_book_has():
         # the book's list itself, and this file (it holds the checker's counter-examples)
         if ".git" in rel.parts or rel.as_posix() in ("docs/BOOK_CONTENTS.md", "tests/test_conventions.py"):
             continue
+        if {"_gen", "_build", ".ci-venv", ".venv"} & set(rel.parts):  # generated docs pages, virtualenvs
+            continue
         problems += citation_problems(f.read_text(errors="ignore"), rel.as_posix(), secs)
     assert not problems, "\n".join(problems[:40])
