@@ -7,7 +7,7 @@ disturbance torque + star tracker (5 urad per quaternion component) at 10 Hz + s
 predictor (3 states per axis) + PD law with disturbance rejection, one-step computational delay, over
 one day (864 000 ticks), logged every ``log_every`` ticks.
 
-Scenario 2, like for like with Basilisk (``studies/_basilisk_rw.py`` is the Basilisk side): rigid hub
+Scenario 2, like for like with Basilisk (``studies/wheel_pointing/basilisk_rw.py`` is the Basilisk side): rigid hub
 (900/800/600 kg m^2) with 4 balanced reaction wheels on a pyramid (spin inertia 0.1 kg m^2, torque limit
 0.2 N m), inertial pointing, MRP PD feedback ``L_r = -(K sigma_BN + P omega_BN)`` (K = 3.5 N m,
 P = 30 N m s), minimum-norm wheel torques, exact navigation, one tick of delay (Basilisk's module order),
@@ -67,7 +67,7 @@ CLAIM = ("fused compiled closed loop >= 50x Basilisk like for like (every tick l
          "stepped >= 5x its DM-call version; 2 workers >= 1.8x one worker")  # fmt: skip
 
 X0 = initial_state([2e-3, -1e-3, 1.5e-3], [1e-4, -5e-5, 5e-5])
-BASILISK_SCRIPT = Path(__file__).with_name("_basilisk_rw.py")
+BASILISK_SCRIPT = Path(__file__).parent / "wheel_pointing" / "basilisk_rw.py"
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,7 @@ def basilisk_spec(duration: float, repeats: int = 1) -> dict:
     Returns
     -------
     dict
-        JSON-serialisable numbers read by :func:`basilisk_twin` and ``_basilisk_rw.run_basilisk``.
+        JSON-serialisable numbers read by :func:`basilisk_twin` and ``wheel_pointing.basilisk_rw.run_basilisk``.
     """
     return {
         "I_hub": [900.0, 0.0, 0.0, 0.0, 800.0, 0.0, 0.0, 0.0, 600.0],
@@ -183,7 +183,7 @@ def basilisk_python() -> str | None:
 
 
 def run_basilisk(spec: dict, python: str) -> dict:
-    """Run ``_basilisk_rw.py`` with ``python`` in a subprocess.
+    """Run ``wheel_pointing/basilisk_rw.py`` with ``python`` in a subprocess.
 
     Parameters
     ----------
@@ -195,7 +195,7 @@ def run_basilisk(spec: dict, python: str) -> dict:
     Returns
     -------
     dict
-        The recorded arrays and the timed wall time (``_basilisk_rw.run_basilisk``).
+        The recorded arrays and the timed wall time (``wheel_pointing.basilisk_rw.run_basilisk``).
 
     Raises
     ------

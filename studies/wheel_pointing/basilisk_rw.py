@@ -1,4 +1,4 @@
-"""Basilisk side of bench-closed-loop's like-for-like scenario (a private helper of that benchmark).
+"""Basilisk side of bench-closed-loop's like-for-like scenario (run as a script by that benchmark, in the interpreter that has Basilisk).
 
 Rigid hub with 4 balanced reaction wheels (Honeywell HR16 torque limit, no friction, no minimum
 torque), inertial pointing (``inertial3D`` + ``attTrackingError``), MRP PD feedback (``mrpPD``:
@@ -9,7 +9,7 @@ this scenario is built in :mod:`emcraft.studies.bench_closed_loop`.
 This file imports neither emcraft nor CasADi: it runs in any interpreter where Basilisk (PyPI ``bsk``)
 is installed, often a separate virtual environment because ``bsk`` pins its own matplotlib/pandas::
 
-    python _basilisk_rw.py spec.json out.npz
+    python basilisk_rw.py spec.json out.npz
 
 with ``spec.json`` the scenario numbers (:func:`run_basilisk`) and ``out.npz`` the recorded trajectory
 and the wall time of the timed region (``ExecuteSimulation`` only: the set-up, ``InitializeSimulation``
@@ -121,7 +121,7 @@ def run_basilisk(spec: dict) -> dict:
 
 
 def main(argv: list[str]) -> int:
-    """``python _basilisk_rw.py spec.json out.npz``."""
+    """``python basilisk_rw.py spec.json out.npz``."""
     with open(argv[1]) as fh:
         spec = json.load(fh)
     np.savez(argv[2], **run_basilisk(spec))
