@@ -94,8 +94,17 @@ def legend_overlap(ax, renderer=None) -> float:
     worst = 0.0
     sets = [_line_points(ax, ln) for ln in ax.get_lines() if ln.get_visible()]
     for c in ax.collections:
+        if not c.get_visible():
+            continue
+        segs = c.get_segments() if hasattr(c, "get_segments") else []  # hlines/vlines: LineCollection
+        for seg in segs:
+            seg = np.asarray(seg, dtype=float)
+            if seg.ndim == 2 and seg.shape[0] >= 2 and np.all(np.isfinite(seg)):
+                s = np.linspace(0.0, 1.0, 200)[:, None]
+                pts = c.get_transform().transform(seg[0] + s * (seg[-1] - seg[0]))
+                sets.append(pts)
         offs = np.asarray(c.get_offsets(), dtype=float)
-        if c.get_visible() and offs.ndim == 2 and offs.shape[0]:
+        if not segs and offs.ndim == 2 and offs.shape[0] and not np.allclose(offs, 0.0):
             sets.append(c.get_offset_transform().transform(offs))
     for pts in sets:
         inside_ax = (

@@ -626,14 +626,15 @@ def plot(result: StudyResult, out_dir: Path) -> list[Path]:
         axes[1, 0], d["a_ng"], d["sel"], d["req"], "residual a_ng (drag-free normal, 6-DOF truth)"
     )
     ax = axes[1, 1]
-    ax.plot(tm, d["F"] * 1e3, label="ion thrust")
-    ax.plot(tm, d["drag"] * 1e3, lw=0.8, label="panel drag")
+    hs = ax.plot(tm, d["F"] * 1e3, color="k", lw=1.0, label="ion thrust (left axis)")
+    hs += ax.plot(tm, d["drag"] * 1e3, color="0.5", ls="--", lw=0.8, label="panel drag (left axis)")
     ax.set_xlabel("time [min]")
-    ax.set_ylabel("[mN]")
-    ax.legend(fontsize=8, loc="upper left")
+    ax.set_ylabel("force along x [mN]")
     ax2 = ax.twinx()
-    ax2.plot(tm, d["m"], lw=0.4, alpha=0.5)
-    ax2.set_ylabel("dipoles [A m^2]")
+    for i, c in enumerate("xyz"):
+        hs += ax2.plot(tm, d["m"][:, i], lw=0.4, color=f"C{i + 1}", label=f"dipole $m_{c}$ (right axis)")
+    ax2.set_ylabel("torquer dipoles [A m^2]")
+    ax.legend(handles=hs, loc="upper left", bbox_to_anchor=(1.12, 1.0))
     ax.grid(True, alpha=0.3)
     fig.suptitle("goce controller vs 6-DOF truth (J2..J6, panel drag, SRP, gravity gradient, rotating dipole)")
     fig.tight_layout()
