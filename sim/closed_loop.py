@@ -83,7 +83,7 @@ import numpy as np
 
 from ..symbolic.arrays import check_finite, period_ratio
 from ..symbolic.codegen import compile_function
-from ..symbolic.controller import Controller
+from ..symbolic.controller import Controller, ControllerFields
 from ..symbolic.errors import InputError, ModelError, NonFiniteError, ShapeError
 from ..symbolic.model import Model, connect, rename, rk4_step, symbols
 from .integrate import check_state_quaternions
@@ -275,48 +275,20 @@ class Sensor:
 
 
 @dataclass(frozen=True, eq=False)
-class PythonController:
+class PythonController(ControllerFields):
     """A controller written as a Python callable (stepped mode only), same contract as ``Controller``.
 
-    Attributes
-    ----------
-    name : str
-    step : callable
-        ``step(t, z, y_meas, ref) -> (z_next, u, out)`` with numpy arrays of shapes ``(nz,)``, ``(ny,)``,
-        ``(nr,)`` in and ``(nz,)``, ``(nu,)``, ``(nout,)`` out. Wrong sizes raise :class:`ShapeError`.
-    T : float
-        Period [s].
-    z0 : numpy.ndarray
-        Initial state ``(nz,)``.
-    states, measurements, references, commands, diagnostics : tuple of str
-    delay_steps : int
-        Controller periods between computing and applying a command (1: the book's one-step delay).
+    The fields are those of :class:`emcraft.symbolic.controller.ControllerFields`; ``step`` is a callable
+    ``step(t, z, y_meas, ref) -> (z_next, u, out)`` with numpy arrays of shapes ``(nz,)``, ``(ny,)``,
+    ``(nr,)`` in and ``(nz,)``, ``(nu,)``, ``(nout,)`` out. Wrong sizes raise :class:`ShapeError`.
     """
 
-    name: str
     step: Callable
-    T: float
-    z0: np.ndarray
-    states: tuple[str, ...]
-    measurements: tuple[str, ...]
-    references: tuple[str, ...]
-    commands: tuple[str, ...]
-    diagnostics: tuple[str, ...] = ()
-    delay_steps: int = 1
 
     def __post_init__(self):
         if not callable(self.step):
             raise ModelError(f"PythonController.step: expected a callable, got {type(self.step).__name__}")
-        if not np.isfinite(self.T) or self.T <= 0:
-            raise ModelError(f"T: a controller needs a sampling period > 0 [s], got {self.T}")
-        if int(self.delay_steps) != self.delay_steps or self.delay_steps < 0:
-            raise ModelError(f"delay_steps: expected an integer >= 0, got {self.delay_steps}")
-        z0 = check_finite("z0", self.z0).reshape(-1)
-        if z0.size != len(self.states):
-            raise ModelError(f"z0: {z0.size} values for {len(self.states)} controller states")
-        object.__setattr__(self, "z0", z0)
-        for a in ("states", "measurements", "references", "commands", "diagnostics"):
-            object.__setattr__(self, a, tuple(getattr(self, a)))
+        super().__post_init__()
 
 
 def actuator_model(
