@@ -76,4 +76,60 @@ def time_varying_lqr(A, B_seq, Q, R) -> np.ndarray:
     return K
 
 
-__all__ = ["time_varying_lqr"]
+def magnetic_lqr_schedule(A, B_tau, b_samples, period: float, *, theta, omega, dipole: float) -> np.ndarray:
+    """Gain schedule of the magnetic-only time-varying LQR on a predicted field: ``m = -K(k) (theta, omega, d)``.
+
+    The small-angle attitude dynamics ``d/dt (theta, omega) = A x + B_tau tau`` are held over ``period``
+    (ZOH, exact by the matrix exponential) with the torquer torque ``tau = m x b(k) = -[b(k)]x m`` of the
+    field predicted at each step, and augmented with a constant torque disturbance per axis (the EMC
+    disturbance states: uncontrollable, not weighted); gains by :func:`time_varying_lqr` with the cost
+    ``sum theta_i^2/theta_i^2 + omega_i^2/omega_i^2 + |m|^2/dipole^2`` per unit time. Run it over the horizon
+    of interest plus one orbit, so that the gains at the start no longer depend on the terminal weight.
+
+    Parameters
+    ----------
+    A : array_like, (6, 6)
+        [1/s, 1/s^2].
+    B_tau : array_like, (6, 3)
+        [1/(kg m^2)].
+    b_samples : array_like, (N, 3)
+        Predicted field in the frame of ``A`` [T], one per step (e.g. at mid-step).
+    period : float
+        Step [s].
+    theta, omega : sequence of float, (3,)
+        Per-axis cost scales on attitude [rad] and rate [rad/s] (1 rad/s: rate practically not weighted).
+    dipole : float
+        Cost scale on the dipole [A m^2].
+
+    Returns
+    -------
+    numpy.ndarray, (N, 3, 9)
+        Gains, columns ``theta_x..z, omega_x..z, d_x..z`` [A m^2 per rad, per rad/s, per N m]. Its rows are
+        the references of :func:`emcraft.symbolic.laws.lqr_dipole_command` (uploaded by time). Canuto et al.
+        (2018), Ch 12 and Ch 13.
+    """
+    from scipy.linalg import expm
+
+    from ..symbolic.attitude import skew
+
+    A = check_finite("A", A)
+    Bt = check_finite("B_tau", B_tau)
+    b = check_finite("b_samples", b_samples)
+    if A.shape != (6, 6) or Bt.shape != (6, 3) or b.ndim != 2 or b.shape[1] != 3:
+        raise ShapeError(f"A (6, 6), B_tau (6, 3), b_samples (N, 3) expected, got {A.shape}, {Bt.shape}, {b.shape}")
+    th, om = np.asarray(theta, dtype=float), np.asarray(omega, dtype=float)
+    if th.shape != (3,) or om.shape != (3,) or np.any(th <= 0) or np.any(om <= 0) or not dipole > 0:
+        raise DesignError(f"theta, omega: expected 3 positive scales each and dipole > 0, got {th}, {om}, {dipole}")
+    if not (np.isfinite(period) and period > 0):
+        raise DesignError(f"period: expected a step > 0 [s], got {period}")
+    M = np.zeros((9, 9))
+    M[:6, :6], M[:6, 6:] = A, Bt
+    E = expm(M * period)
+    Ad, Bd = E[:6, :6], E[:6, 6:]
+    Aa = np.block([[Ad, Bd], [np.zeros((3, 6)), np.eye(3)]])
+    Ba = np.array([np.vstack([Bd @ -np.asarray(skew(bk)), np.zeros((3, 3))]) for bk in b])
+    w = list(th**-2) + list(om**-2) + [0.0] * 3
+    return time_varying_lqr(Aa, Ba, np.diag(w) * period, np.eye(3) * dipole**-2 * period)
+
+
+__all__ = ["time_varying_lqr", "magnetic_lqr_schedule"]

@@ -31,6 +31,7 @@ from ..design import eigenvalue_distance, linearize
 from ..sim.integrate import integrate, simulate_discrete
 from ..sim.plots import save as save_figure
 from ..symbolic.attitude import quat_kinematics_matrix
+from ..symbolic.laws import KINEMATIC_ORDER, kinematic_feedback, kinematic_gains
 from ..symbolic.model import Model, connect, discretize, rename, symbols
 from .framework import StudyResult, claim
 
@@ -39,7 +40,7 @@ CHAPTER = 6
 CLAIM = "P/PI/PID/integrator-chain kinematic feedback: Lyapunov decreasing, poles as designed (cont. and discrete)"
 
 LAWS = ("P", "PI", "PD", "PID")
-ORDER = {"P": 1, "PI": 2, "PD": 2, "PID": 3}
+ORDER = KINEMATIC_ORDER
 
 
 @dataclass(frozen=True)
@@ -69,69 +70,6 @@ class Config:
         return cls()
 
 
-def chain_gains(poles, law: str, T: float | None = None) -> dict[str, float]:
-    """Gains of the integrator-chain law placing the small-error poles.
-
-    Parameters
-    ----------
-    poles : sequence of float
-        ``p_k > 0`` [rad/s]. Continuous: ``s = -p_k``. Discrete (``T`` given): the complementary
-        eigenvalues ``gamma_k = p_k T`` are placed exactly, ``lambda_k = 1 - gamma_k``.
-    law : {"P", "PI", "PD", "PID"}
-    T : float, optional
-
-    Returns
-    -------
-    dict
-        ``k_p`` [1/s] (rate law) or [1/s^2] (acceleration law), ``k_i``, ``k_d``.
-
-    Notes
-    -----
-    Per axis, with ``e' = omega/2``: P ``omega = -k_p e`` gives ``s + k_p/2``; PI ``omega = -k_p e - k_i xi``
-    gives ``s^2 + k_p/2 s + k_i/2``; PD/PID ``omega' = -k_p e - k_d omega - k_i xi`` give
-    ``s^2 + k_d s + k_p/2`` and ``s^3 + k_d s^2 + k_p/2 s + k_i/2``. Discrete: the same polynomials in
-    ``g = (z - 1)`` with the Euler-form sampled chain (``e(i+1) = e + T omega/2``, ``xi(i+1) = xi + T e``,
-    ``omega(i+1) = omega + T alpha``), whose characteristic polynomial in ``g`` is the continuous one
-    with ``s -> g / T``. Canuto et al. (2018), Sec 6.4 and 14.4 (asymptotic pole placement).
-    """
-    n = ORDER[law]
-    p = np.asarray(poles[:n], dtype=float)
-    if np.any(p <= 0):
-        raise ValueError(f"poles: expected p_k > 0 [rad/s], got {p}")
-    c = np.poly(-p)  # s^n + c1 s^(n-1) + ...
-    if T is not None:
-        # char. poly in g = z - 1 is T^n * poly(s = g/T): matching prod(g + p_k T) gives the same gains
-        c = np.poly(-p * T) / T ** np.arange(n + 1)
-    if T is not None and law in ("PD", "PID"):
-        return _acc_chain_discrete_gains(p, law, T)
-    if law == "P":
-        return {"k_p": 2 * c[1], "k_i": 0.0, "k_d": 0.0}
-    if law == "PI":
-        return {"k_p": 2 * c[1], "k_i": 2 * c[2], "k_d": 0.0}
-    if law == "PD":
-        return {"k_p": 2 * c[2], "k_i": 0.0, "k_d": c[1]}
-    return {"k_p": 2 * c[2], "k_i": 2 * c[3], "k_d": c[1]}
-
-
-def _acc_chain_discrete_gains(p: np.ndarray, law: str, T: float) -> dict[str, float]:
-    """Ackermann placement of ``1 - p_k T`` on the exact ZOH chain ``e+ = e + T w/2 + T^2 a/4``,
-    ``w+ = w + T a`` (``xi+ = xi + T e`` for PID), per axis."""
-    A = np.array([[1.0, T / 2], [0.0, 1.0]])
-    B = np.array([[T**2 / 4], [T]])
-    if law == "PID":
-        A = np.array([[1.0, T / 2, 0.0], [0.0, 1.0, 0.0], [T, 0.0, 1.0]])
-        B = np.array([[T**2 / 4], [T], [0.0]])
-    n = A.shape[0]
-    ctrb = np.hstack([np.linalg.matrix_power(A, k) @ B for k in range(n)])
-    coeffs = np.poly(1 - p * T)
-    phi = sum(c * np.linalg.matrix_power(A, n - k) for k, c in enumerate(coeffs))
-    K = (np.linalg.solve(ctrb.T, np.eye(n)[:, -1]) @ phi).ravel()
-    out = {"k_p": float(K[0]), "k_d": float(K[1]), "k_i": 0.0}
-    if law == "PID":
-        out["k_i"] = float(K[2])
-    return out
-
-
 def _plant(law: str) -> Model:
     """Error kinematics; rate command (P, PI) or acceleration command with rate state (PD, PID)."""
     q = symbols("q_BR_0 q_BR_1 q_BR_2 q_BR_3")
@@ -153,11 +91,7 @@ def _law(law: str, gains: dict, discrete_T: float | None) -> Model:
     y = symbols([n + "_in" for n in names_in])
     e = y[1:4] * ca.sign(y[0]) if law == "P" else y[1:4]  # P law takes the shortest way (q and -q)
     xi = symbols("xi_x xi_y xi_z") if law in ("PI", "PID") else ca.SX(0, 1)
-    u = -gains["k_p"] * e
-    if xi.numel():
-        u = u - gains["k_i"] * xi
-    if acc:
-        u = u - gains["k_d"] * y[4:7]
+    u = kinematic_feedback(law, gains, e, y[4:7] if acc else None, xi if xi.numel() else None)
     out = ["alpha_cmd_x", "alpha_cmd_y", "alpha_cmd_z"] if acc else ["omega_cmd_x", "omega_cmd_y", "omega_cmd_z"]
     if discrete_T is None:
         return Model.build(f"law_{law}", x=xi, u=y, rhs=e if xi.numel() else ca.SX(0, 1), y=u, outputs=out)
@@ -171,9 +105,9 @@ def closed_loop(law: str, poles, T: float | None = None) -> tuple[Model, dict]:
     """Closed-loop Model (continuous, or discrete at ``T`` with the command held) and its gains.
 
     The discrete plant is the RK4 discretisation (8 sub-steps) of the exact kinematics with the command
-    held over ``T``; the law is designed on the Euler-form sampled chain (see :func:`chain_gains`).
+    held over ``T``; the law is designed on the Euler-form sampled chain (see :func:`emcraft.symbolic.laws.kinematic_gains`).
     """
-    gains = chain_gains(poles, law, T)
+    gains = kinematic_gains(poles, law, T)
     plant = _plant(law)
     if T is not None:
         plant = discretize(plant, T, "rk4", substeps=8)

@@ -25,6 +25,7 @@ import numpy as np
 from ..design import eigenvalue_distance, linearize
 from ..sim.integrate import integrate
 from ..sim.plots import save as save_figure
+from ..symbolic.laws import nutation_damping, nutation_damping_gain
 from ..symbolic.model import Model, connect, symbols
 from ..symbolic.rigid_body import RATE_STATES, rigid_body_model
 from .framework import StudyResult, claim
@@ -86,8 +87,7 @@ def damping_loop(J_diag, gain: float, torque_max: float) -> Model:
     """
     body = rigid_body_model(np.diag(J_diag))
     w = symbols([n + "_meas" for n in RATE_STATES])
-    lim = float(torque_max)
-    tau = ca.vertcat(*[ca.fmin(ca.fmax(-gain * w[i], -lim), lim) for i in range(2)], 0.0)
+    tau = nutation_damping(w, gain, torque_max, spin_axis=2)
     law = Model.build(
         "nutation_law", x=ca.SX(0, 1), u=w, rhs=ca.SX(0, 1), y=tau, outputs=["tau_cmd_x", "tau_cmd_y", "tau_cmd_z"]
     )
@@ -106,7 +106,7 @@ def run(cfg: Config) -> StudyResult:
     J = np.asarray(cfg.J_diag)
     Jt = 0.5 * (J[0] + J[1])
     Om = cfg.spin_rpm * 2 * np.pi / 60
-    k = Jt / cfg.tau_d
+    k = nutation_damping_gain(Jt, cfg.tau_d)
     lam_n = Om * np.sqrt((J[2] - J[0]) * (J[2] - J[1]) / (J[0] * J[1]))
     # initial transverse momentum for the nutation angle
     hz = J[2] * Om

@@ -1,13 +1,28 @@
-"""Onboard control laws as library functions: B-dot magnetic detumbling and its gain.
+"""Onboard control laws as library functions (CasADi expressions that go into a generated step).
+
+Magnetic detumbling (Canuto et al. 2018, Sec 7.6; Avanzini & Giulietti, JGCD 35(4) 2012,
+doi:10.2514/1.53074):
 
 - :func:`magnetic_equator_inclination`: the inclination ``xi_m`` of a circular orbit on the geomagnetic
-  equator (tilted dipole);
-- :func:`bdot_gain`: the Avanzini & Giulietti gain ``k = 2 n (1 + sin xi_m) J_min``;
+  equator (tilted dipole); :func:`bdot_gain`: the gain ``k = 2 n (1 + sin xi_m) J_min``;
 - :func:`bdot_controller`: the one-step-difference B-dot law as a
-  :class:`~emcraft.symbolic.controller.Controller`.
+  :class:`~emcraft.symbolic.controller.Controller`; :func:`filtered_bdot`: B-dot on the field direction
+  through two first-order filters (one step of it, for an assembled onboard step).
 
-Canuto et al. (2018), Sec 7.6 (simple control laws); Avanzini & Giulietti, JGCD 35(4) 2012,
-doi:10.2514/1.53074.
+Attitude laws:
+
+- :func:`pd_gains`, :func:`inertia_weighted_pd`: the inertia-weighted PD ``tau = -J (w_n^2 theta +
+  2 zeta w_n omega)`` (every axis the same closed-loop poles, Sec 7.6);
+- :func:`kinematic_gains`, :func:`kinematic_feedback`: P/PI (rate command) and PD/PID (acceleration
+  command) feedback of the error quaternion, gains by pole placement, continuous or sampled (Sec 6.6);
+- :func:`nutation_damping_gain`, :func:`nutation_damping`: saturated transverse rate feedback of a
+  spinner (Sec 7.4);
+- :func:`sun_nadir_attitude`: the attitude of the body relative to the Sun-nadir frame by TRIAD on the
+  measured Sun and nadir directions (Sec 10.4), the reference of Sun pointing;
+- :func:`reference_ramp`: a reference offset ramped to zero (bumpless reference transfer);
+- :func:`saturate_scaled`: a vector command scaled as a whole to a per-axis limit (direction kept);
+- :func:`lqr_dipole_command`, :func:`gain_schedule_row`: the onboard side of the magnetic-only
+  time-varying LQR (the gain schedule is designed by :func:`emcraft.design.lq.magnetic_lqr_schedule`).
 """
 
 from __future__ import annotations
@@ -16,6 +31,7 @@ import casadi as ca
 import numpy as np
 
 from .controller import Controller
+from .determination import triad
 from .errors import InputError
 from .magnetic import igrf_dipole
 from .magnetic_plant import DIPOLE_INPUTS
@@ -111,4 +127,348 @@ def bdot_controller(k: float, m_max: float, T: float, name: str = "bdot") -> Con
     )  # fmt: skip
 
 
-__all__ = ["magnetic_equator_inclination", "bdot_gain", "bdot_controller"]
+def saturate_scaled(v, limit: float):
+    """``v`` scaled as a whole so that ``max |v_i| <= limit`` (direction kept), CasADi column.
+
+    Returns ``v * min(1, limit / max |v_i|)`` (a zero ``v`` stays zero). Canuto et al. (2018), Sec 7.6.
+    """
+    if not (np.isfinite(limit) and limit > 0):
+        raise InputError(f"limit: expected a per-axis limit > 0, got {limit}")
+    return v * ca.fmin(1, limit / ca.fmax(ca.mmax(ca.fabs(v)), 1e-300))
+
+
+def filtered_bdot(b, bf1, bf2, *, T: float, tau: float, k: float, m_max: float):
+    """One step of B-dot on the field direction filtered twice: ``m = -(k / |b|) d(b_hat_f)/dt``.
+
+    The measured field direction ``b / |b|`` goes through two first-order filters of time constant
+    ``tau`` (Euler, gain ``T / tau``); the rate is the one-step difference of the second; the dipole is
+    saturated by :func:`saturate_scaled`. The filters reject magnetometer noise that the plain
+    difference of :func:`bdot_controller` amplifies by ``1/T``.
+
+    Parameters
+    ----------
+    b : casadi.SX, (3,)
+        Measured field, body axes [T].
+    bf1, bf2 : casadi.SX, (3,)
+        Filter states (previous step) [-].
+    T, tau : float
+        Period and filter time constant [s], ``tau >= T``.
+    k : float
+        Gain [N m s] (:func:`bdot_gain`).
+    m_max : float
+        Dipole limit per axis [A m^2].
+
+    Returns
+    -------
+    (m, bf1_next, bf2_next, b_dot)
+        Dipole [A m^2], next filter states, filtered field-direction rate [1/s], each (3,).
+        Canuto et al. (2018), Sec 7.6.
+    """
+    for nm, v in (("T", T), ("tau", tau), ("k", k), ("m_max", m_max)):
+        if not (np.isfinite(v) and v > 0):
+            raise InputError(f"{nm}: expected a number > 0, got {v}")
+    if tau < T:
+        raise InputError(f"tau: the filter time constant must be >= T = {T} s (Euler filter), got {tau}")
+    b_norm = ca.norm_2(b)
+    a_f = T / tau
+    bf1_next = bf1 + a_f * (b / b_norm - bf1)
+    bf2_next = bf2 + a_f * (bf1_next - bf2)
+    bdot = (bf2_next - bf2) / T
+    m = saturate_scaled(-k / b_norm * bdot, m_max)
+    return m, bf1_next, bf2_next, bdot
+
+
+def _inertia_diag(J) -> np.ndarray:
+    J = np.asarray(J, dtype=float)
+    d = np.diag(J) if J.ndim == 2 else J.reshape(-1)
+    if d.size != 3 or not np.all(np.isfinite(d)) or np.any(d <= 0):
+        raise InputError(f"J: expected a (3, 3) inertia or its 3 positive principal values [kg m^2], got {J.tolist()}")
+    return d
+
+
+def pd_gains(J, f_n: float, zeta: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Gains of the inertia-weighted PD: ``k_p = J w_n^2``, ``k_d = 2 zeta J w_n`` per axis.
+
+    On each axis ``J_i theta'' = tau_i`` the law ``tau = -k_p theta - k_d omega`` gives the closed-loop
+    poles ``s = w_n (-zeta +- sqrt(zeta^2 - 1))``, the same on every axis (the same angular acceleration).
+
+    Parameters
+    ----------
+    J : array_like
+        (3, 3) inertia (its diagonal is used) or the 3 principal inertias [kg m^2].
+    f_n : float
+        Natural frequency [Hz], > 0.
+    zeta : float
+        Damping ratio, > 0 (1: critically damped).
+
+    Returns
+    -------
+    (k_p, k_d) : numpy.ndarray, (3,)
+        [N m/rad], [N m s/rad]. Canuto et al. (2018), Sec 7.6.
+    """
+    d = _inertia_diag(J)
+    if not (np.isfinite(f_n) and f_n > 0):
+        raise InputError(f"f_n: expected a natural frequency > 0 [Hz], got {f_n}")
+    if not (np.isfinite(zeta) and zeta > 0):
+        raise InputError(f"zeta: expected a damping ratio > 0, got {zeta}")
+    wn = 2 * np.pi * f_n
+    return d * wn**2, d * (2 * zeta * wn)
+
+
+def inertia_weighted_pd(theta, omega, J, f_n: float, zeta: float = 1.0):
+    """Torque ``tau = -J (w_n^2 theta + 2 zeta w_n omega)`` [N m] of the inertia-weighted PD (:func:`pd_gains`).
+
+    Parameters
+    ----------
+    theta : casadi.SX, (3,)
+        Small-angle attitude error [rad].
+    omega : casadi.SX, (3,)
+        Rate error [rad/s].
+    J, f_n, zeta
+        As :func:`pd_gains`. Canuto et al. (2018), Sec 7.6.
+    """
+    d = _inertia_diag(J)
+    pd_gains(d, f_n, zeta)  # argument checks
+    wc = 2 * np.pi * f_n
+    return -ca.DM(d) * (wc**2 * theta + 2 * zeta * wc * omega)
+
+
+KINEMATIC_ORDER = {"P": 1, "PI": 2, "PD": 2, "PID": 3}
+"""Closed-loop order per axis of the kinematic feedback laws (:func:`kinematic_gains`)."""
+
+
+def kinematic_gains(poles, law: str, T: float | None = None) -> dict[str, float]:
+    """Gains of the error-quaternion feedback law placing the small-error poles.
+
+    Parameters
+    ----------
+    poles : sequence of float
+        ``p_k > 0`` [rad/s] (the first ``KINEMATIC_ORDER[law]`` are used). Continuous: ``s = -p_k``.
+        Sampled (``T`` given): ``lambda_k = 1 - p_k T``.
+    law : {"P", "PI", "PD", "PID"}
+        P, PI: rate command ``omega = -k_p e - k_i xi``; PD, PID: acceleration command
+        ``alpha = -k_p e - k_d omega - k_i xi`` (``e`` the vector part of the error quaternion, ``xi`` its
+        integral).
+    T : float, optional
+        Period [s] of the sampled law.
+
+    Returns
+    -------
+    dict
+        ``k_p`` [1/s] (rate law) or [1/s^2] (acceleration law), ``k_i``, ``k_d``.
+
+    Notes
+    -----
+    Per axis, with ``e' = omega/2``: P gives ``s + k_p/2``; PI ``s^2 + k_p/2 s + k_i/2``; PD/PID
+    ``s^2 + k_d s + k_p/2`` and ``s^3 + k_d s^2 + k_p/2 s + k_i/2``. Sampled rate laws: the same polynomials
+    in ``g = z - 1`` with the Euler-form chain (``s -> g / T``); sampled acceleration laws: Ackermann
+    placement on the exact ZOH chain ``e+ = e + T w/2 + T^2 a/4``, ``w+ = w + T a`` (``xi+ = xi + T e``).
+    Canuto et al. (2018), Sec 6.6.
+    """
+    if law not in KINEMATIC_ORDER:
+        raise InputError(f"law: expected one of {sorted(KINEMATIC_ORDER)}, got {law!r}")
+    n = KINEMATIC_ORDER[law]
+    p = np.asarray(poles, dtype=float).reshape(-1)[:n]
+    if p.size < n or not np.all(np.isfinite(p)) or np.any(p <= 0):
+        raise InputError(f"poles: expected {n} values p_k > 0 [rad/s] for law {law}, got {p.tolist()}")
+    if T is not None and not (np.isfinite(T) and T > 0 and np.all(p * T < 2)):
+        raise InputError(f"T: expected a period > 0 [s] with p_k T < 2 (stable sampled poles), got {T}")
+    c = np.poly(-p)  # s^n + c1 s^(n-1) + ...
+    if T is not None:
+        # char. poly in g = z - 1 is T^n * poly(s = g/T): matching prod(g + p_k T) gives the same gains
+        c = np.poly(-p * T) / T ** np.arange(n + 1)
+    if T is not None and law in ("PD", "PID"):
+        return _acc_chain_discrete_gains(p, law, T)
+    if law == "P":
+        return {"k_p": 2 * c[1], "k_i": 0.0, "k_d": 0.0}
+    if law == "PI":
+        return {"k_p": 2 * c[1], "k_i": 2 * c[2], "k_d": 0.0}
+    if law == "PD":
+        return {"k_p": 2 * c[2], "k_i": 0.0, "k_d": c[1]}
+    return {"k_p": 2 * c[2], "k_i": 2 * c[3], "k_d": c[1]}
+
+
+def _acc_chain_discrete_gains(p: np.ndarray, law: str, T: float) -> dict[str, float]:
+    """Ackermann placement of ``1 - p_k T`` on the exact ZOH chain (see :func:`kinematic_gains`)."""
+    A = np.array([[1.0, T / 2], [0.0, 1.0]])
+    B = np.array([[T**2 / 4], [T]])
+    if law == "PID":
+        A = np.array([[1.0, T / 2, 0.0], [0.0, 1.0, 0.0], [T, 0.0, 1.0]])
+        B = np.array([[T**2 / 4], [T], [0.0]])
+    n = A.shape[0]
+    ctrb = np.hstack([np.linalg.matrix_power(A, k) @ B for k in range(n)])
+    coeffs = np.poly(1 - p * T)
+    phi = sum(c * np.linalg.matrix_power(A, n - k) for k, c in enumerate(coeffs))
+    K = (np.linalg.solve(ctrb.T, np.eye(n)[:, -1]) @ phi).ravel()
+    out = {"k_p": float(K[0]), "k_d": float(K[1]), "k_i": 0.0}
+    if law == "PID":
+        out["k_i"] = float(K[2])
+    return out
+
+
+def kinematic_feedback(law: str, gains: dict, e, omega=None, xi=None):
+    """Command of the kinematic feedback law ``-k_p e - k_d omega - k_i xi`` (:func:`kinematic_gains`).
+
+    Parameters
+    ----------
+    law : {"P", "PI", "PD", "PID"}
+    gains : dict
+        ``k_p``, ``k_i``, ``k_d``.
+    e : casadi.SX, (3,)
+        Vector part of the error quaternion (P: pass it sign-corrected for the shortest way) [-].
+    omega : casadi.SX, (3,), optional
+        Rate error [rad/s] (PD, PID).
+    xi : casadi.SX, (3,), optional
+        Integral of ``e`` [s] (PI, PID).
+
+    Returns
+    -------
+    casadi.SX, (3,)
+        Rate command [rad/s] (P, PI) or acceleration command [rad/s^2] (PD, PID). Canuto et al. (2018),
+        Sec 6.6.
+    """
+    if law not in KINEMATIC_ORDER:
+        raise InputError(f"law: expected one of {sorted(KINEMATIC_ORDER)}, got {law!r}")
+    if law in ("PD", "PID") and omega is None:
+        raise InputError(f"omega: the {law} law feeds back the rate; pass it")
+    if law in ("PI", "PID") and xi is None:
+        raise InputError(f"xi: the {law} law feeds back the integral of e; pass it")
+    u = -gains["k_p"] * e
+    if law in ("PI", "PID"):
+        u = u - gains["k_i"] * xi
+    if law in ("PD", "PID"):
+        u = u - gains["k_d"] * omega
+    return u
+
+
+def nutation_damping_gain(J_transverse: float, tau_d: float) -> float:
+    """Rate gain ``k = J_t / tau_d`` [N m s/rad] damping the nutation with time constant ``tau_d`` [s].
+
+    ``J_transverse``: mean transverse inertia [kg m^2]. Canuto et al. (2018), Sec 7.4.
+    """
+    if not (np.isfinite(J_transverse) and J_transverse > 0 and np.isfinite(tau_d) and tau_d > 0):
+        raise InputError(f"J_transverse, tau_d: expected positive numbers, got {J_transverse}, {tau_d}")
+    return float(J_transverse) / float(tau_d)
+
+
+def nutation_damping(omega, gain: float, torque_max: float = np.inf, spin_axis: int = 2):
+    """Transverse rate feedback of a spinner ``tau_t = -sat(gain omega_t, torque_max)``, 0 about the spin axis.
+
+    Parameters
+    ----------
+    omega : casadi.SX, (3,)
+        Measured body rate [rad/s].
+    gain : float
+        [N m s/rad] (:func:`nutation_damping_gain`).
+    torque_max : float
+        Per-axis torque limit [N m] (``inf``: none).
+    spin_axis : {0, 1, 2}
+
+    Returns
+    -------
+    casadi.SX, (3,)
+        Torque [N m]. Canuto et al. (2018), Sec 7.4.
+    """
+    if not (np.isfinite(gain) and gain > 0) or not torque_max > 0 or spin_axis not in (0, 1, 2):
+        raise InputError(f"gain > 0, torque_max > 0 and spin_axis in 0..2 expected, got {gain}, {torque_max}, {spin_axis}")
+    lim = float(torque_max)
+    return ca.vertcat(*[0.0 if i == spin_axis else ca.fmin(ca.fmax(-gain * omega[i], -lim), lim) for i in range(3)])
+
+
+SUN_NADIR_FRAME = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+"""Reference directions of the Sun-nadir frame S: the body ``-y`` (solar wings' normal) on the Sun, ``+z`` on
+the nadir projected orthogonal to the Sun line."""
+
+
+def sun_nadir_attitude(s_B, nadir_B, frame=SUN_NADIR_FRAME):
+    """Attitude ``q_BS`` of the body relative to the Sun-nadir frame S by TRIAD, Sun first (the anchor).
+
+    Parameters
+    ----------
+    s_B, nadir_B : casadi.SX or array_like, (3,)
+        Measured Sun and nadir directions, body axes (any non-zero length).
+    frame : array_like, (2, 3)
+        The body axes that S puts on the Sun and on the nadir (default :data:`SUN_NADIR_FRAME`).
+
+    Returns
+    -------
+    q_BS, shape (4,)
+        Scalar first. Canuto et al. (2018), Sec 10.4 (TRIAD) and Ch 12 (Sun-nadir pointing).
+    """
+    return triad(ca.horzcat(s_B, nadir_B).T, ca.DM(np.asarray(frame, dtype=float)))
+
+
+def reference_ramp(offset, t, duration: float):
+    """``offset (1 - t / duration)`` for ``t < duration``, then 0: a reference offset ramped out.
+
+    Set ``offset`` at a switch to ``measured - predicted`` (the predictor sees no step) and let ``t``
+    count from the switch: the reference moves to its new value at constant rate (bumpless reference
+    transfer). ``duration`` [s] > 0. Canuto et al. (2018), Ch 12.
+    """
+    if not (np.isfinite(duration) and duration > 0):
+        raise InputError(f"duration: expected a ramp duration > 0 [s], got {duration}")
+    return offset * ca.fmax(0, 1 - t / duration)
+
+
+def lqr_dipole_command(gains_row, x, m_max: float):
+    """Dipole of a time-varying LQR ``m = -K x`` from the current row of a gain schedule, saturated by scaling.
+
+    Parameters
+    ----------
+    gains_row : casadi.SX, (3 nx,)
+        The current row of the schedule (:func:`emcraft.design.lq.magnetic_lqr_schedule`), ``K`` row-major.
+    x : casadi.SX, (nx,)
+        State the gains act on.
+    m_max : float
+        Dipole limit per torquer [A m^2].
+
+    Returns
+    -------
+    (m_cmd (3,), m_raw (3,), s)
+        Saturated (direction kept) and unsaturated dipole [A m^2], and the scale ``s`` in ``(0, 1]``.
+        Canuto et al. (2018), Ch 12.
+    """
+    nx = x.numel()
+    if gains_row.numel() != 3 * nx:
+        raise InputError(f"gains_row: expected 3 x {nx} = {3 * nx} gains for a state of {nx}, got {gains_row.numel()}")
+    if not (np.isfinite(m_max) and m_max > 0):
+        raise InputError(f"m_max: expected a dipole limit > 0 [A m^2], got {m_max}")
+    Kt = ca.reshape(gains_row, nx, 3).T
+    m_raw = -ca.mtimes(Kt, x)
+    s = ca.fmin(1, m_max / ca.fmax(ca.mmax(ca.fabs(m_raw)), 1e-300))
+    return s * m_raw, m_raw, s
+
+
+def gain_schedule_row(K: np.ndarray, period: float, t: float) -> np.ndarray:
+    """Row of a gain schedule in force at time ``t`` [s]: ``K[min(floor(t / period), N - 1)]`` flattened.
+
+    ``K`` shape ``(N, 3, nx)`` (or ``(N, m)``), steps of ``period`` [s] from ``t = 0``; a time before 0 is
+    refused. Returns shape ``(3 nx,)``, row-major. Canuto et al. (2018), Ch 12.
+    """
+    K = np.asarray(K, dtype=float)
+    if not (np.isfinite(period) and period > 0):
+        raise InputError(f"period: expected a schedule step > 0 [s], got {period}")
+    if not np.isfinite(t) or t < 0:
+        raise InputError(f"t: expected a time >= 0 [s] within the schedule, got {t}")
+    return K.reshape(K.shape[0], -1)[min(int(t // period), K.shape[0] - 1)]
+
+
+__all__ = [
+    "magnetic_equator_inclination",
+    "bdot_gain",
+    "bdot_controller",
+    "filtered_bdot",
+    "saturate_scaled",
+    "pd_gains",
+    "inertia_weighted_pd",
+    "KINEMATIC_ORDER",
+    "kinematic_gains",
+    "kinematic_feedback",
+    "nutation_damping_gain",
+    "nutation_damping",
+    "SUN_NADIR_FRAME",
+    "sun_nadir_attitude",
+    "reference_ramp",
+    "lqr_dipole_command",
+    "gain_schedule_row",
+]

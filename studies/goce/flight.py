@@ -17,6 +17,7 @@ from ...design.emc import (
     nominal_plant,
 )
 from ...design.inequalities import delay_uncertainty, parametric_uncertainty, stability_inequality
+from ...design.lq import magnetic_lqr_schedule
 from ...design.poles import spread_geometric
 from ...design.sensitivity import frequency_grid, loop_sensitivity
 from ...symbolic import laws
@@ -24,7 +25,16 @@ from ...symbolic.attitude import small_angle_error
 from ...symbolic.constants import DEG
 from ...symbolic.controller import Controller
 from ...symbolic.errors import InputError
-from ...symbolic.laws import magnetic_equator_inclination
+from ...symbolic.laws import (
+    SUN_NADIR_FRAME,
+    filtered_bdot,
+    gain_schedule_row,
+    inertia_weighted_pd,
+    lqr_dipole_command,
+    magnetic_equator_inclination,
+    reference_ramp,
+    sun_nadir_attitude,
+)
 from ...symbolic.model import Model, names_of, symbols
 from ...symbolic.modes import Condition, Mode, ModeManager, mode_flags, select
 from ...symbolic.validation import Check, validated
@@ -97,24 +107,11 @@ def magnetic_lqr_gains(
     K : numpy.ndarray, (N, 3, 9)
         Gains, columns ``theta_x..z, omega_x..z, d_x..z`` [A m^2 per rad, per rad/s, per N m].
     """
-    from scipy.linalg import expm
-
-    from ...design.lq import time_varying_lqr
-    from ...symbolic.attitude import skew
-
     A, Bt = linear_attitude(orb)
-    M = np.zeros((9, 9))
-    M[:6, :6], M[:6, 6:] = A, Bt
-    E = expm(M * period)
-    Ad, Bd = E[:6, :6], E[:6, 6:]
-    Aa = np.block([[Ad, Bd], [np.zeros((3, 6)), np.eye(3)]])
     n_k = int(np.ceil((horizon + 2 * np.pi / orb["n"]) / period))
     t_k = np.arange(n_k) * period
     b = field_orbital(orb, t_k + period / 2)
-    Ba = np.array([np.vstack([Bd @ -np.asarray(skew(bk)), np.zeros((3, 3))]) for bk in b])
-    w = list(np.asarray(theta, dtype=float) ** -2) + list(np.asarray(omega, dtype=float) ** -2) + [0.0] * 3
-    K = time_varying_lqr(Aa, Ba, np.diag(w) * period, np.eye(3) * dipole**-2 * period)
-    return t_k, K
+    return t_k, magnetic_lqr_schedule(A, Bt, b, period, theta=theta, omega=omega, dipole=dipole)
 
 
 def magnetic_lqr_command(gains, x_hat, m_max: float, orb: dict):
@@ -138,13 +135,10 @@ def magnetic_lqr_command(gains, x_hat, m_max: float, orb: dict):
         coupling into ``d_hat``; the LQR model has them in ``A``, so the LQR sees ``d_hat - J A_omega x``
         (nothing counted twice). Canuto et al. (2018), Ch 12.
     """
-    Kt = ca.reshape(gains, 9, 3).T
     A_lin, _ = linear_attitude(orb)
     x6 = ca.vertcat(x_hat[0::3], x_hat[1::3])
     d_eff = x_hat[2::3] - ca.mtimes(ca.DM(np.diag(np.diag(goce_inertia("launch"))) @ A_lin[3:6]), x6)
-    m_raw = -ca.mtimes(Kt, ca.vertcat(x6, d_eff))
-    s = ca.fmin(1, m_max / ca.fmax(ca.mmax(ca.fabs(m_raw)), 1e-300))
-    return s * m_raw, m_raw, s
+    return lqr_dipole_command(gains, ca.vertcat(x6, d_eff), m_max)
 
 
 def attitude_inequalities(cfg: Mission, designs) -> list[dict]:
@@ -277,10 +271,6 @@ def coarse_predictor(cfg: Mission):
     return TorqueQuaternionPredictor(K[:, 0], K[:, 1], K[:, 2], goce_inertia("launch"), cfg.T)
 
 
-#: Reference directions of the Sun-nadir frame S of coarse pointing: the solar wings' normal (-y_B) on the
-#: Sun, +z_B on the nadir projected orthogonal to the Sun line (for a dawn-dusk orbit S is the orbital frame
-#: rotated by the Sun's offset from the orbit normal, 90 deg - beta).
-SUN_NADIR_FRAME = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
 
 
 def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm: ModeManager) -> Controller:
@@ -320,8 +310,6 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
         current row of the LQR gain table, with ``actuation="magnetic"``); commands ``m_cmd_x..z`` [A m^2], ``tau_cmd_x..z``
         [N m], ``F_cmd`` [N]. Canuto et al. (2018), Ch 12.
     """
-    from ...symbolic.determination import triad
-
     T = cfg.T
     t = ca.SX.sym("t")
     mode = symbols("mode")
@@ -357,22 +345,17 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
         return ca.if_else(flag > 0.5, a, b)
 
     # coarse Earth/Sun sensor: attitude relative to the Sun-nadir frame by TRIAD (Sun first: the anchor)
-    q_BS = triad(ca.horzcat(s_m, n_m).T, ca.DM(SUN_NADIR_FRAME))
+    q_BS = sun_nadir_attitude(s_m, n_m, SUN_NADIR_FRAME)
     # reference transfer Sun-nadir -> orbital frame in fine 1: the offset r0 set at the switch, ramped to
     # zero over the transfer time (t_in_mode counts from the switch)
     D = reference_transfer_time(cfg, orb)
-    r_off = pick(flags[1], r0 * ca.fmax(0, 1 - t_in[0] / D), zero3)
+    r_off = pick(flags[1], reference_ramp(r0, t_in[0], D), zero3)
     th_st_raw = small_angle_error(q_st, q_ref)
     th_st = th_st_raw - r_off
     valid = st_valid[0]
     # B-dot despin: filtered field direction, one-step difference
-    b_norm = ca.norm_2(b)
-    a_f = T / cfg.tau_bdot
-    bf1_next = bf1 + a_f * (b / b_norm - bf1)
-    bf2_next = bf2 + a_f * (bf1_next - bf2)
-    bdot = (bf2_next - bf2) / T
-    m_bdot = -bdot_gain(cfg, orb) / b_norm * bdot
-    m_bdot = m_bdot * ca.fmin(1, cfg.m_max / ca.fmax(ca.mmax(ca.fabs(m_bdot)), 1e-300))
+    m_bdot, bf1_next, bf2_next, bdot = filtered_bdot(b, bf1, bf2, T=T, tau=cfg.tau_bdot, k=bdot_gain(cfg, orb),
+                                                     m_max=cfg.m_max)  # fmt: skip
     w_field = ca.norm_2(bdot)
     t_calm_next = ca.if_else(w_field < cfg.despin_exit_rate, t_calm[0] + T, 0.0)
     despun_next = ca.fmax(despun[0], pick(flags[0], t_calm_next >= cfg.despin_calm_time, 0.0))
@@ -387,9 +370,8 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
     qh_n = pick(in_despin, q_BS_c, qh_n)
     wh_n, dh_n = pick(in_despin, zero3, wh_n), pick(in_despin, zero3, dh_n)
     th_cs = small_angle_error(qh_n, q_ref)
-    wc = 2 * np.pi * cfg.f_coarse_law
     J_B = np.diag(goce_inertia("launch"))
-    tau_coarse = -ca.DM(J_B) * (wc**2 * th_cs + 2 * wc * wh_n)
+    tau_coarse = inertia_weighted_pd(th_cs, wh_n, J_B, cfg.f_coarse_law)
     # in coarse pointing the coarse sensor is read; afterwards the star tracker (coasting when invalid)
     use_st = 1 - flags[0]
     th_meas = pick(use_st, th_st, zero3)
@@ -525,7 +507,7 @@ def request_schedule(cfg: Mission):
     def ref(t: float) -> np.ndarray:
         if table is None:
             return np.array([request(t)])
-        return np.r_[request(t), table[min(int(t // cfg.lqr_period), table.shape[0] - 1)]]
+        return np.r_[request(t), gain_schedule_row(table, cfg.lqr_period, t)]
 
     return ref
 

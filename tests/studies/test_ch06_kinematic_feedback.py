@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from emcraft.design import linearize
-from emcraft.studies.ch06_kinematic_feedback import chain_gains, closed_loop
+from emcraft.studies.ch06_kinematic_feedback import closed_loop
 from emcraft.studies.framework import run_study
+from emcraft.symbolic.laws import kinematic_gains as chain_gains
 
 
 def test_p_gain_closed_form():
