@@ -23,7 +23,7 @@ from ...design.sensitivity import frequency_grid, loop_sensitivity
 from ...symbolic import laws
 from ...symbolic.attitude import small_angle_error
 from ...symbolic.constants import DEG
-from ...symbolic.controller import Controller
+from ...symbolic.controller import Controller, choose
 from ...symbolic.errors import InputError
 from ...symbolic.laws import (
     SUN_NADIR_FRAME,
@@ -36,7 +36,7 @@ from ...symbolic.laws import (
     sun_nadir_attitude,
 )
 from ...symbolic.model import Model, names_of, symbols
-from ...symbolic.modes import Condition, Mode, ModeManager, mode_flags, select
+from ...symbolic.modes import Condition, Mode, ModeManager, mode_flags
 from ...symbolic.validation import Check, validated
 from ...symbolic.wheels import magnetic_allocation, magnetorquer_command
 from .config import MODES, TELEMETRY, Mission
@@ -82,7 +82,7 @@ def magnetic_lqr_gains(
     Discrete model at ``period`` (ZOH of the small-angle dynamics, :func:`linear_attitude`) with the
     torque ``m x b_O(t)`` of the predicted field (:func:`field_orbital`), augmented with a constant torque
     disturbance per axis (the EMC disturbance states, uncontrollable, not weighted); gains by
-    :func:`emcraft.design.lq.time_varying_lqr` over ``horizon`` + one orbit (so that the end effect is
+    :func:`emcraft.design.lq.magnetic_lqr_schedule` over ``horizon`` + one orbit (so that the end effect is
     gone), cost ``sum theta_i^2/theta_i^2 + omega_i^2/omega_i^2 + |m|^2/dipole^2`` (``omega = 1 rad/s``: rate
     not weighted). The field is periodic at orbital frequency up to the Earth's rotation, so the gains are
     a periodic-like schedule uploaded as a time table. Canuto et al. (2018), Ch 12 and Ch 13.
@@ -230,7 +230,7 @@ def mode_manager(actuation: str = "hybrid", autonomous: bool = False) -> ModeMan
 
 
 def bdot_gain(cfg: Mission, orb: dict) -> float:
-    """B-dot gain ``bdot_gain_factor * 2 n (1 + sin xi_m) J_min`` [N m s] (``ch07-bdot-detumbling``).
+    """B-dot gain ``bdot_gain_factor * 2 n (1 + sin xi_m) J_min`` [N m s] (:func:`emcraft.symbolic.laws.bdot_gain`).
 
     Canuto et al. (2018), Sec 7.6 and 9.7; Avanzini & Giulietti, JGCD 35(4) 2012.
     """
@@ -273,6 +273,49 @@ def coarse_predictor(cfg: Mission):
 
 
 
+#: The attitude block and the thrust block of each mode (the onboard step chooses them by mode).
+MODE_ATTITUDE = {"coarse": "coarse", "fine1": "fine", "fine2": "science", "df_prep": "science", "df_normal": "science"}
+MODE_THRUST = {"coarse": "nominal", "fine1": "nominal", "fine2": "nominal", "df_prep": "drag_feedforward",
+               "df_normal": "drag_free_law"}  # fmt: skip
+
+
+def mode_switch(mode, options: dict):
+    """The option of the active mode (``options`` keyed by :data:`MODES`), chosen by ``if_else``
+    (:func:`emcraft.symbolic.controller.choose`): an inactive mode's value never reaches the result."""
+    return choose(mode, [options[m] for m in MODES])
+
+
+def attitude_blocks(cfg: Mission, orb: dict, tau_fine, x_hat, tau_coarse, m_bdot, despinning, b, gains, J_B) -> dict:
+    """The attitude blocks of the modes: torque demand, dipole and whether cold gas completes the demand.
+
+    - ``coarse`` (torquers only): the B-dot dipole while despinning, then the Sun-nadir PD demand
+      ``tau_coarse`` distributed by the inertia-weighted least-squares allocation
+      (:func:`emcraft.symbolic.wheels.magnetic_allocation`: a yaw demand does not spin the 16x lighter
+      roll axis);
+    - ``fine``: the per-axis laws' demand ``tau_fine``; the torquers give its part orthogonal to the field
+      (:func:`emcraft.symbolic.wheels.magnetorquer_command`), the cold-gas thrusters the rest;
+    - ``science``: as ``fine`` with ``actuation="hybrid"``; with ``"magnetic"`` the time-varying LQR dipole
+      (:func:`magnetic_lqr_command` on the predictor states ``x_hat``, gain row ``gains``), no cold gas.
+
+    Returns
+    -------
+    dict
+        Per block ``tau_des`` (3,) [N m], ``m_cmd`` (3,) [A m^2], ``cold_gas`` (bool). Canuto et al. (2018), Ch 12.
+    """
+    m_wls, _, _ = magnetic_allocation(tau_coarse, b, J_B, cfg.m_max)
+    m_fine, _, _ = magnetorquer_command(tau_fine, b, cfg.m_max)
+    out = {
+        "coarse": {"tau_des": tau_coarse, "m_cmd": ca.if_else(despinning, m_bdot, m_wls), "cold_gas": False},
+        "fine": {"tau_des": tau_fine, "m_cmd": m_fine, "cold_gas": True},
+    }
+    if cfg.actuation == "magnetic":
+        m_lqr, m_raw, _ = magnetic_lqr_command(gains, x_hat, cfg.m_max, orb)
+        out["science"] = {"tau_des": ca.cross(m_raw, b), "m_cmd": m_lqr, "cold_gas": False}
+    else:
+        out["science"] = out["fine"]
+    return out
+
+
 def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm: ModeManager) -> Controller:
     """The whole onboard step: mode logic, switched attitude predictors and laws, torquers, drag-free.
 
@@ -281,13 +324,20 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
       despins the spacecraft and the attitude predictors are held at the coarse measurement; ``despun``
       latches to 1 when the filtered field-direction rate has stayed below ``despin_exit_rate`` for
       ``despin_calm_time``. Then Sun-nadir pointing: the coarse Earth/Sun sensor's Sun and nadir
-      directions give ``q_BS`` by TRIAD (:func:`emcraft.symbolic.determination.triad`, frame
-      :data:`SUN_NADIR_FRAME`), the per-axis predictors run on ``theta_BS`` with the coarse gains and the
+      directions give ``q_BS`` by TRIAD (:func:`emcraft.symbolic.laws.sun_nadir_attitude`, frame
+      :data:`emcraft.symbolic.laws.SUN_NADIR_FRAME`), the per-axis predictors run on ``theta_BS`` with the coarse gains and the
       torque demand is projected orthogonal to the measured field (no cold gas).
     - Fine pointing 1 (mode 2): the star tracker's ``theta_BO`` minus a reference offset ``r`` set at the
       switch to ``theta_BO - theta_hat`` (bumpless: the predictor sees no step) and brought to zero at
       ``ref_transfer_time``: the reference moves from the Sun-nadir frame to the orbital frame.
     - Modes 2-5: torquers + cold-gas thrusters (part of the demand along the field), drag-free as before.
+
+    Every mode-dependent signal (predictor update, laws, torque demand, dipole, cold gas, thrust,
+    reference offset) is the value of the active mode's named block (:data:`MODE_ATTITUDE`,
+    :data:`MODE_THRUST`, :func:`attitude_blocks`), chosen by :func:`mode_switch` (``if_else``, never a sum
+    of flag-weighted options: a NaN or Inf in an inactive block never reaches the commands or the state).
+    The laws are the library's (:mod:`emcraft.symbolic.laws`: filtered B-dot, Sun-nadir TRIAD, the
+    inertia-weighted PD, the reference ramp, the LQR dipole command).
 
     Parameters
     ----------
@@ -349,7 +399,8 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
     # reference transfer Sun-nadir -> orbital frame in fine 1: the offset r0 set at the switch, ramped to
     # zero over the transfer time (t_in_mode counts from the switch)
     D = reference_transfer_time(cfg, orb)
-    r_off = pick(flags[1], reference_ramp(r0, t_in[0], D), zero3)
+    r_off = mode_switch(mode[0], {"coarse": zero3, "fine1": reference_ramp(r0, t_in[0], D), "fine2": zero3,
+                                  "df_prep": zero3, "df_normal": zero3})  # fmt: skip
     th_st_raw = small_angle_error(q_st, q_ref)
     th_st = th_st_raw - r_off
     valid = st_valid[0]
@@ -360,6 +411,7 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
     t_calm_next = ca.if_else(w_field < cfg.despin_exit_rate, t_calm[0] + T, 0.0)
     despun_next = ca.fmax(despun[0], pick(flags[0], t_calm_next >= cfg.despin_calm_time, 0.0))
     in_despin = flags[0] * (1 - despun[0])
+    despinning = in_despin > 0.5
     # Sun-nadir pointing: gyroless quaternion predictor (held at the measurement while despinning) and
     # an inertia-weighted PD on its prediction, no disturbance rejection (passive at any attitude)
     qp = coarse_predictor(cfg)
@@ -367,8 +419,8 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
     q_BS_m = ca.if_else(sun_ok[0] > 0.5, q_BS, q_hat)
     qh_n, wh_n, dh_n, e_q = qp.step(q_hat, w_hat, d_hat, tau_prev, q_BS_m)
     q_BS_c = ca.if_else(ca.dot(q_BS_m, q_hat) < 0, -q_BS_m, q_BS_m)
-    qh_n = pick(in_despin, q_BS_c, qh_n)
-    wh_n, dh_n = pick(in_despin, zero3, wh_n), pick(in_despin, zero3, dh_n)
+    qh_n = ca.if_else(despinning, q_BS_c, qh_n)
+    wh_n, dh_n = ca.if_else(despinning, zero3, wh_n), ca.if_else(despinning, zero3, dh_n)
     th_cs = small_angle_error(qh_n, q_ref)
     J_B = np.diag(goce_inertia("launch"))
     tau_coarse = inertia_weighted_pd(th_cs, wh_n, J_B, cfg.f_coarse_law)
@@ -387,36 +439,28 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
             e_m = pick(gate, th_meas[axis] - y_hat, 0.0)
             xn_, _, _, _, _ = pr.step(t, xa, ca.SX(0, 1), tau_prev[axis], y_hat + e_m)
             cands.append(xn_)
-        xnext_a = select(flags, [cands[gain_set[k]] for k in range(len(MODES))])
         # in coarse pointing the axis predictor follows the quaternion predictor (warm start of fine 1)
-        xnext_a = pick(flags[0], ca.vertcat(th_cs[axis], wh_n[axis], dh_n[axis]), xnext_a)
+        coarse_x = ca.vertcat(th_cs[axis], wh_n[axis], dh_n[axis])
+        xnext_a = mode_switch(mode[0], {m: coarse_x if m == "coarse" else cands[gain_set[k]] for k, m in enumerate(MODES)})
         for sset in range(3):
             laws.append(designs[axis][sset]["law"].step(xnext_a, ca.DM.zeros(2, 1), ca.DM.zeros(1, 1)))
-        tau_a = select(flags, [laws[gain_set[k]] for k in range(len(MODES))])
+        tau_a = mode_switch(mode[0], {m: laws[gain_set[k]] for k, m in enumerate(MODES)})
         x_next.append(xnext_a)
         tau_des.append(tau_a)
         e_m_all.append(pick(gate, th_meas[axis] - xa[0], 0.0))
-    # science modes (fine 2, drag-free) with torquers only when actuation = "magnetic"
-    sci = (flags[2] + flags[3] + flags[4]) if magnetic else 0
-    tau_fine = ca.vertcat(*tau_des)
-    if magnetic:
-        # as flown: the time-varying LQR dipole on the per-axis predictor states
-        m_lqr, m_raw, _ = magnetic_lqr_command(gains, ca.vertcat(*x_next), cfg.m_max, orb)
-        tau_fine = pick(sci, ca.cross(m_raw, b), tau_fine)
-    tau_des = pick(flags[0], tau_coarse, tau_fine)
-    # torque distribution: the magnetic torquers give the part of the demand orthogonal to the field,
-    # the cold-gas thrusters the rest (the component along b, and what the dipole limit cuts) - not in
-    # coarse pointing, which is magnetic only; during the despin the dipole is the B-dot law's
-    m_fine, _, _ = magnetorquer_command(tau_des, b, cfg.m_max)
-    if magnetic:
-        m_fine = pick(sci, m_lqr, m_fine)
-    # coarse: the dipole that best gives the demanded angular acceleration (inertia weighted), so that a
-    # yaw demand does not spin the 16x lighter roll axis
-    m_wls, _, _ = magnetic_allocation(tau_coarse, b, J_B, cfg.m_max)
-    m_cmd = pick(in_despin, m_bdot, pick(flags[0], m_wls, m_fine))
+    # the attitude blocks of the modes (named, one chosen per step by mode_switch: an inactive block never
+    # reaches the commands): coarse pointing (B-dot despin, then Sun-nadir PD with the inertia-weighted
+    # torquer allocation), fine pointing (torquers + cold gas), and in the science modes (fine 2, drag-free)
+    # with actuation = "magnetic" the time-varying LQR on the torquers only (as flown)
+    blocks = attitude_blocks(cfg, orb, ca.vertcat(*tau_des), ca.vertcat(*x_next), tau_coarse, m_bdot, despinning, b,
+                             gains, J_B)  # fmt: skip
+    tau_des = mode_switch(mode[0], {m: blocks[MODE_ATTITUDE[m]]["tau_des"] for m in MODES})
+    m_cmd = mode_switch(mode[0], {m: blocks[MODE_ATTITUDE[m]]["m_cmd"] for m in MODES})
     tau_mag = ca.cross(m_cmd, b)
-    # cold gas: never in coarse pointing; with actuation = "magnetic" only in fine 1 (the acquisition)
-    tau_cmd = pick(1 - flags[0] - sci, ca.fmin(ca.fmax(tau_des - tau_mag, -cfg.tau_thr_max), cfg.tau_thr_max), zero3)
+    # cold gas: the part of the demand the torquers cannot give (along b, and what the dipole limit cuts),
+    # in the blocks that use it; never in coarse pointing; with actuation = "magnetic" only in fine 1
+    tau_gas = ca.fmin(ca.fmax(tau_des - tau_mag, -cfg.tau_thr_max), cfg.tau_thr_max)
+    tau_cmd = mode_switch(mode[0], {m: tau_gas if blocks[MODE_ATTITUDE[m]]["cold_gas"] else zero3 for m in MODES})
     tau_ach = tau_mag + tau_cmd
     # drag-free: the predictor runs from the start with the applied thrust; the law acts in df_normal
     # bumpless transfer: the velocity accumulated before drag-free normal is moved into an offset at the
@@ -431,7 +475,8 @@ def mission_controller(cfg: Mission, orb: dict, designs, df_ctrl: Controller, mm
     F_ff = -goce("mass_launch") * d_drag
     lo_, hi_ = DragFreeConfig().thrust_range
     F_ff = ca.fmin(ca.fmax(F_ff, lo_), hi_)
-    F_cmd = pick(flags[4], F_law[0], pick(flags[3], F_ff, F_nom))
+    thrust = {"nominal": ca.SX(F_nom), "drag_feedforward": F_ff, "drag_free_law": F_law[0]}
+    F_cmd = mode_switch(mode[0], {m: thrust[MODE_THRUST[m]] for m in MODES})
     zdf_next = ca.vertcat(zdf_next[:-1], F_cmd)  # the predictor's u_prev is the command actually sent
     # drag predictor model error: measured minus predicted accumulated velocity
     iv = df_ctrl.states.index("v_ng_hat")

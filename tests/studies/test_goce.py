@@ -177,3 +177,31 @@ def test_actuation_variant_is_checked_and_the_transfer_time_is_one_yaw_period():
     assert abs(goce.reference_transfer_time(cfg, orb) - 2 * np.pi * np.sqrt(J[2] / k)) < 1.0  # s
     with pytest.raises(InputError, match="ref_transfer_time"):
         goce.reference_transfer_time(goce.Mission(ref_transfer_time=-1.0), orb)
+
+
+def test_inactive_mode_blocks_never_reach_the_commands():
+    """The five modes are named blocks chosen by if_else: in coarse pointing a NaN/Inf star-tracker
+    sample (read only by the fine-pointing blocks) reaches neither the commands nor the next state, even
+    without the onboard validation in front (the raw mission_controller)."""
+    cfg = goce.Mission.quick()
+    b = goce.build(cfg)
+    ctrl = goce.flight.mission_controller(cfg, b["orb"], b["designs"], b["df"], b["modes"])
+    z = goce.initial_controller_state(cfg, ctrl)
+    y = np.zeros(len(ctrl.measurements))
+    idx = {n: i for i, n in enumerate(ctrl.measurements)}
+    y[idx["q_st_0"]] = 1.0
+    y[[idx["s_B_x_meas"], idx["s_B_y_meas"], idx["s_B_z_meas"]]] = [0.1, -0.99, 0.05]
+    y[[idx["nadir_B_x_meas"], idx["nadir_B_y_meas"], idx["nadir_B_z_meas"]]] = [0.0, 0.1, 0.99]
+    y[[idx["B_B_x_meas"], idx["B_B_y_meas"], idx["B_B_z_meas"]]] = [2e-5, -1e-5, 3e-5]
+    y[idx["st_valid"]] = 1.0
+    y[idx["sun_visible_meas"]] = 1.0
+    r = np.array([-1.0])
+    zn_ok, u_ok, _ = (np.asarray(v).ravel() for v in ctrl.step(0.0, z, y, r))
+    assert np.all(np.isfinite(u_ok)) and np.all(np.isfinite(zn_ok))
+    for bad in (np.nan, np.inf):
+        yb = y.copy()
+        yb[[idx[f"q_st_{k}"] for k in range(4)]] = bad
+        zn, u, _ = (np.asarray(v).ravel() for v in ctrl.step(0.0, z, yb, r))
+        np.testing.assert_array_equal(u, u_ok)
+        np.testing.assert_array_equal(zn, zn_ok)
+    assert set(goce.flight.MODE_ATTITUDE) == set(goce.MODES) == set(goce.flight.MODE_THRUST)
