@@ -66,7 +66,12 @@ def _api_pages() -> None:
     d.mkdir(parents=True, exist_ok=True)
     listed = {m for _, _, mods in CHAPTERS for m in mods}
     existing = set(_library_modules()) | {m for m in listed if (ROOT / (m.replace(".", "/") + ".py")).exists()}
-    pages = [(k, t, [m for m in mods if m in existing]) for k, t, mods in CHAPTERS]
+    seen: set[str] = set()
+    pages = []
+    for k, t, mods in CHAPTERS:  # each module on one page only (the first that lists it)
+        keep = [m for m in dict.fromkeys(mods) if m in existing and m not in seen]
+        seen.update(keep)
+        pages.append((k, t, keep))
     other = sorted(set(_library_modules()) - listed)
     if other:
         pages.append(("other", "Other modules", other))
@@ -286,7 +291,8 @@ def main(argv: list[str] | None = None) -> int:
     _notebooks()
     subset = set(a.studies.split(",")) if a.studies else None
     _gallery(Path(a.runs).resolve(), a.run, subset, env)
-    cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b", a.builder, str(DOCS), str(BUILD / a.builder)]
+    # -E: a fresh environment (the generated pages move between builds; stale entries would warn)
+    cmd = [sys.executable, "-m", "sphinx", "-E", "-W", "--keep-going", "-b", a.builder, str(DOCS), str(BUILD / a.builder)]
     print("build.py:", " ".join(cmd), flush=True)
     return subprocess.run(cmd, env=env, check=False).returncode
 
