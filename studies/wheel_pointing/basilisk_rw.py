@@ -121,7 +121,19 @@ def run_basilisk(spec: dict) -> dict:
 
 
 def main(argv: list[str]) -> int:
-    """``python basilisk_rw.py spec.json out.npz``."""
+    """Command line: ``python basilisk_rw.py spec.json out.npz``.
+
+    Parameters
+    ----------
+    argv : list of str
+        ``[script, spec_json_path, out_npz_path]``: the scenario numbers read by :func:`run_basilisk` and the
+        file that receives its recorded arrays.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     with open(argv[1]) as fh:
         spec = json.load(fh)
     np.savez(argv[2], **run_basilisk(spec))
