@@ -51,15 +51,17 @@ def test_quick_mission(tmp_path):
     assert m["flown_asd_acc_ratio"]["value"] < 1.0
     assert m["flown_ape_att_value"]["value"] > 3 * m["ape_att_value"]["value"]  # the cold gas points better
     assert m["flown_c_vs_casadi_rel"]["value"] <= 1e-12
-    # regression on the key numbers of this quick run (seed 12), stored from main at f63e39b (IGRF-14) before
-    # the mission moved into the studies/goce package (the move left every logged array bitwise identical):
+    # regression on the key numbers of this quick run (seed 12), first stored from main at f63e39b (IGRF-14) before
+    # the mission moved into the studies/goce package (the move left every logged array bitwise identical), then
+    # re-stored at 8f0428e: the GCRF Sun (03cdc5b; it moved the Sun direction by about 0.35 deg) and the later
+    # numeric commits moved fine-1 entry by 0.9 s and the as-flown APE by 1 % (not bisected further):
     # mode-entry times to a few 0.1 s ticks, requirement figures to 0.1 % (round-off across library versions)
-    stored = {"t_enter_fine1": 4614.0, "t_despun": 1693.6, "t_enter_df_normal": 7700.1}
+    stored = {"t_enter_fine1": 4614.9, "t_despun": 1693.6, "t_enter_df_normal": 7700.1}
     for k, v in stored.items():
         assert abs(m[k]["value"] - v) <= 0.5, (k, m[k]["value"], v)
-    stored = {"ape_att_value": 7.847190954407465e-05, "rpe_att_value": 5.670200160818409e-06,
-              "asd_acc_ratio": 0.24762347900515685, "flown_ape_att_value": 0.0009683823096864249,
-              "sun_error_max": 0.0633979797577655}  # fmt: skip
+    stored = {"ape_att_value": 7.846745112182118e-05, "rpe_att_value": 5.666924659130261e-06,
+              "asd_acc_ratio": 0.24762347900515685, "flown_ape_att_value": 0.000959131007184272,
+              "sun_error_max": 0.06367045818067256}  # fmt: skip
     for k, v in stored.items():
         assert abs(m[k]["value"] - v) <= 1e-3 * v, (k, m[k]["value"], v)
     c_dir = tmp_path / "generated_c"
